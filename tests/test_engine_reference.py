@@ -1,4 +1,8 @@
-"""The numba kernel against the naive plain-Python reference, on the same noise."""
+"""The numba kernels against the naive plain-Python reference, on the same noise.
+
+The lane kernel draws its noise in place; the reference gets the very same numbers
+from :func:`horolab.engine.rng.fill_raw` run on a copy of the lane's stream.
+"""
 
 from __future__ import annotations
 
@@ -22,8 +26,11 @@ from horolab import (
 )
 from horolab.engine import initial_state
 from horolab.engine import kernel as K
+from horolab.engine import lanes as L
 from horolab.engine.driver import draw_raw, kernel_args
+from horolab.engine.ensemble import pack_lanes
 from horolab.engine.kernel_events import integrate_chunk_events
+from horolab.engine.rng import seed_state
 from horolab.engine.reference import reference_run, reference_run_events
 from horolab.model.escapements import ESCAPEMENTS
 from horolab.model.noise import NOISES
@@ -57,19 +64,46 @@ def test_every_registered_model_has_a_case():
 
 
 SCHEMES = {
-    "verlet": (K.integrate_chunk, reference_run, 1e-3, 4000),
+    "verlet": (None, reference_run, 1e-3, 4000),
     "rk4-events": (integrate_chunk_events, reference_run_events, 5e-3, 1000),
 }
 
 
+def lanes_run(clock: Clock, seeds: list[int], steps: int, alpha0: float = 0.3):
+    """Run ``clock`` once per seed as lanes of one lane-kernel call, from rest at alpha0.
+
+    Returns per lane (crossings, ticks) and the raw numbers its stream gave.
+    """
+    m = len(seeds)
+    kn = kernel_args(clock)[6]
+    streams = [seed_state(np.random.default_rng(s)) for s in seeds]
+    raws = [draw_raw(st.copy(), kn, steps) for st in streams]
+    S, RS, table = pack_lanes([clock] * m, [alpha0] * m, streams)
+    n_chunks = S.shape[0] // (L.ROWS * L.WIDTH)
+    lanes = n_chunks * L.WIDTH
+    cross = np.empty((lanes, 1000, K.C_COLS))
+    ticks = np.empty((lanes, 1000, 2))
+    nc = np.zeros(lanes, dtype=np.int64)
+    nt = np.zeros(lanes, dtype=np.int64)
+    code = int(clock.escapement.kernel_params()[0])
+    args = (code, kn.code, kn.raw, m, 0, n_chunks)
+    done = L.integrate_lanes(*args, 0, steps, S, RS, table, cross, ticks, nc, nt)
+    assert done == steps
+    return [(cross[i, : nc[i]], ticks[i, : nt[i]]) for i in range(m)], raws
+
+
 def _run_both(clock: Clock, steps: int, seed: int, scheme: str = "verlet"):
     kernel, reference = SCHEMES[scheme][:2]
-    k, c, inv_i, gamma, dt, esc, kn = kernel_args(clock)
-    raw = draw_raw(np.random.default_rng(seed), kn, steps)
     st, ist = initial_state(clock, 0.3)
+    relay0 = st[K.RELAY]
+    if kernel is None:
+        ((got_c, got_t),), (raw,) = lanes_run(clock, [seed], steps)
+        ref_c, ref_t = reference(clock, raw, 0.3, relay0)
+        return got_c, got_t, ref_c, ref_t, st
+    k, c, inv_i, gamma, dt, esc, kn = kernel_args(clock)
+    raw = draw_raw(seed_state(np.random.default_rng(seed)), kn, steps)
     cross = np.empty((1000, K.C_COLS))
     ticks = np.empty((1000, 2))
-    relay0 = st[K.RELAY]
     used = kernel(
         st, ist, raw, k, c, inv_i, gamma, dt, esc, kn.code, kn.params, kn.table, cross, ticks
     )
@@ -162,6 +196,8 @@ def test_literal_mb_noise_mean_matches_closed_form():
     kn = mb.kernel_noise(2e-5)
     u = (np.arange(200000) + 0.5) / 200000  # midpoint rule on U(0, 1)
     vals = np.array([K.noise_torque(kn.code, kn.params, kn.table, x) for x in u[::50]])
+    lane = np.array([_lane_noise(kn, x) for x in u[::50]])
+    np.testing.assert_allclose(lane, vals, rtol=4e-15, atol=1e-300)
     exact = np.sqrt(0.9 / (2 * np.pi)) * (1 - np.exp(-100 / 1.8)) / 10  # NOTES §7: ≈ 0.0379
     assert mb.mean_torque_Nm() == pytest.approx(exact, rel=1e-12)
     assert exact == pytest.approx(0.0379, rel=2e-3)
@@ -175,48 +211,44 @@ def test_literal_mb_noise_mean_matches_closed_form():
 @pytest.mark.parametrize(
     "esc", [e for cases in ESCAPEMENT_CASES.values() for e in cases], ids=lambda e: repr(e)
 )
-def test_interleaved_kernel_equals_reference(esc):
-    """The kernel simulate() and ensembles run (clocks interleaved inside the step loop),
-    with three clocks on three noise streams, each against the reference on its own."""
+def test_vector_lanes_equal_reference(esc):
+    """Lanes that run in vector registers (37 clocks: a full chunk and a partial one,
+    each on its own stream), each against the reference on its own noise."""
     clock = Clock(
         Pendulum(length_m=0.25, quality_factor=50.0),
         esc,
         WhiteNoise(std_Nm=0.05),
         Integration(dt_s=1e-3),
     )
-    k, c, inv_i, gamma, dt, e, kn = kernel_args(clock)
-    m, steps = 3, 4000
-    raw = np.stack([draw_raw(np.random.default_rng(s), kn, steps) for s in range(m)])
-    st = np.empty((m, K.ST_SIZE))
-    ist = np.empty((m, K.IST_SIZE), dtype=np.int64)
-    for i in range(m):
-        st[i], ist[i] = initial_state(clock, 0.3)
-    relay0 = st[0, K.RELAY]
-    cross = np.empty((m, 1000, K.C_COLS))
-    ticks = np.empty((m, 1000, 2))
-    offset = np.zeros(m, dtype=np.int64)
-    K.integrate_interleaved(
-        np.ones(m, dtype=np.bool_),
-        offset,
-        np.full(m, steps, dtype=np.int64),
-        st,
-        ist,
-        raw,
-        np.full(m, k),
-        np.full(m, c),
-        np.full(m, inv_i),
-        np.full(m, gamma),
-        np.full(m, dt),
-        np.tile(e, (m, 1)),
-        kn.code,
-        np.tile(kn.params, (m, 1)),
-        kn.table,
-        cross,
-        ticks,
-    )
-    assert np.all(offset == steps)
-    for i in range(m):
-        ref_c, ref_t = reference_run(clock, raw[i], 0.3, relay0)
-        assert ist[i, K.NCROSS] == len(ref_c) >= 3 and ist[i, K.NTICK] == len(ref_t)
-        np.testing.assert_allclose(cross[i, : len(ref_c)], ref_c, rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(ticks[i, : len(ref_t)], ref_t, rtol=1e-12, atol=1e-15)
+    seeds = list(range(37))
+    runs, raws = lanes_run(clock, seeds, 4000)
+    relay0 = initial_state(clock, 0.3)[0][K.RELAY]
+    for i in (0, 5, 31, 32, 36):
+        ref_c, ref_t = reference_run(clock, raws[i], 0.3, relay0)
+        got_c, got_t = runs[i]
+        assert got_c.shape == ref_c.shape and len(ref_c) >= 3 and got_t.shape == ref_t.shape
+        np.testing.assert_allclose(got_c, ref_c, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(got_t, ref_t, rtol=1e-12, atol=1e-15)
+    # the scalar single-lane loop computes the very bits a vector lane does
+    ((one_c, one_t),), _ = lanes_run(clock, [seeds[5]], 4000)
+    np.testing.assert_array_equal(one_c, runs[5][0])
+    np.testing.assert_array_equal(one_t, runs[5][1])
+
+
+@pytest.mark.parametrize("noise", [n for cases in NOISE_CASES.values() for n in cases], ids=repr)
+def test_lane_noise_transform_equals_scalar_one(noise):
+    """The select-only noise transform of the lanes (polynomial exp) against the scalar
+    kernel's (math.exp), on a grid of raw numbers."""
+    kn = noise.kernel_noise(1e-3)
+    grid = np.linspace(-4.0, 4.0, 801) if kn.raw == 1 else (np.arange(2000) + 0.5) / 2000
+    for x in grid:
+        want = K.noise_torque(kn.code, kn.params, kn.table, x)
+        # (the mean-removed form subtracts p4: its error scales with |M| + p4)
+        scale = abs(want) + abs(kn.params[4])
+        assert _lane_noise(kn, x) == pytest.approx(want, rel=0, abs=4e-15 * scale + 1e-300)
+
+
+def _lane_noise(kn, x: float) -> float:
+    table = kn.table if kn.table.size else np.zeros(1)
+    p = kn.params
+    return L.noise_torque(kn.code, p[0], p[1], p[2], p[3], p[4], table, x)

@@ -1,8 +1,9 @@
-"""Drive the kernel: initial state, noise in blocks, buffers, stopping rule.
+"""Drive the kernels: initial state, kernel arguments, noise in blocks, stopping rule.
 
-The noise stream is one numpy ``Generator`` per clock, drawn block by block; since
-a Generator's stream does not depend on how it is cut into blocks, neither do the
-results (tested).
+Each clock's noise is its own xoshiro256++ stream (:mod:`horolab.engine.rng`),
+seeded from the numpy ``Generator`` a run is given; the lane kernel draws it in
+place, the event scheme in blocks (:func:`draw_raw`). Neither result depends on how
+the run is cut into blocks (tested).
 """
 
 from __future__ import annotations
@@ -13,8 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Clock, GrasshopperEscapement, NoEscapement
-from ..model.noise import RAW_NONE, RAW_NORMAL, KernelNoise
+from ..model.noise import KernelNoise
 from . import kernel as K
+from .rng import fill_raw
 
 DEFAULT_BLOCK_STEPS = 1 << 18
 
@@ -71,16 +73,15 @@ def initial_state(clock: Clock, amplitude_rad: float) -> tuple[np.ndarray, np.nd
 
 
 def draw_raw(
-    rng: np.random.Generator, kn: KernelNoise, n: int, out: np.ndarray | None = None
+    stream: np.ndarray, kn: KernelNoise, n: int, out: np.ndarray | None = None
 ) -> np.ndarray:
-    """n raw random numbers for the kernel's noise (normals or uniforms), into ``out``."""
+    """The next n raw random numbers of a clock's stream (uint64[4], advanced), into ``out``.
+
+    Normals come in Box–Muller pairs: a call with an odd n drops the last pair's second
+    value, so a stream cut into blocks must use even blocks (the drivers do).
+    """
     out = np.empty(n) if out is None else out[:n]
-    if kn.raw == RAW_NONE:
-        out[:] = 0.0
-    elif kn.raw == RAW_NORMAL:
-        rng.standard_normal(out=out)
-    else:
-        rng.random(out=out)
+    fill_raw(stream, kn.raw, out)
     return out
 
 

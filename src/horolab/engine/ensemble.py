@@ -1,13 +1,14 @@
-"""Many clocks per call: the ensemble kernel and its driver.
+"""Many clocks per call: the ensemble drivers.
 
-Each clock of an ensemble keeps its own state row, its own noise stream (one numpy
-``Generator`` per clock, drawn in the same blocks as a single run) and its own event
-buffers; one numba call advances every clock over a block. The clocks are split into
-one group per core (``prange``); inside a group the steps of successive clocks are
-interleaved (:func:`horolab.engine.kernel.integrate_interleaved`), so the processor
-overlaps their independent chains of dependent operations. A clock runs exactly the
-arithmetic of
-:func:`horolab.engine.kernel.integrate_chunk` (or of the event scheme), so an
+The fixed-step scheme runs in the lane kernel (:mod:`horolab.engine.lanes`): every
+clock is a lane with its own state, its own xoshiro256++ stream (seeded from the
+clock's numpy ``Generator``, :mod:`horolab.engine.rng`) and its own event buffers;
+the lanes are split into one group of chunks per core (``prange``) and vectorised
+inside a chunk. The event scheme (:mod:`horolab.engine.kernel_events`) has no lane
+form: its clocks run one after the other on noise drawn in blocks from the same
+per-clock streams.
+
+A clock computes the same bits whichever lane, chunk or group it runs in, so an
 ensemble of one equals :func:`horolab.simulate`, and a clock's result does not
 depend on which other clocks it ran with — both tested bit for bit.
 """
@@ -15,7 +16,6 @@ depend on which other clocks it ran with — both tested bit for bit.
 from __future__ import annotations
 
 import math
-from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -23,6 +23,7 @@ from numba import njit, prange
 
 from ..model import Clock
 from . import kernel as K
+from . import lanes as L
 from .driver import (
     DEFAULT_BLOCK_STEPS,
     RawRun,
@@ -33,6 +34,7 @@ from .driver import (
     start_amplitude_rad,
 )
 from .kernel_events import integrate_chunk_events
+from .rng import seed_state
 
 #: Most raw noise values held at once by an ensemble (16 MB of float64).
 MAX_BLOCK_VALUES = 1 << 21
@@ -130,12 +132,9 @@ def _parallel(serial):
     return many
 
 
-#: scheme -> (serial kernel over a group of clocks, its parallel form). A single group
-#: runs the serial kernel directly: a parallel launch costs milliseconds here.
-KERNELS = {
-    "verlet": (K.integrate_interleaved, _parallel(K.integrate_interleaved)),
-    "rk4-events": (_events_each, _parallel(_events_each)),
-}
+#: the event scheme over a group of clocks, and its parallel form. A single group runs
+#: the serial kernel directly: a parallel launch costs milliseconds here.
+EVENT_KERNELS = (_events_each, _parallel(_events_each))
 
 
 def run_ensemble(
@@ -147,9 +146,9 @@ def run_ensemble(
 ) -> list[RawRun]:
     """Integrate every clock until it has ``crossings`` upward zero crossings (each or per clock).
 
-    The clocks must share the integration scheme and the noise kind (one kernel and
-    one noise code per call); everything else — pendulum, escapement parameters, Δt,
-    noise parameters, seeds — may differ from clock to clock.
+    The clocks must share the integration scheme and the noise kind (one noise code per
+    call); everything else — pendulum, escapement, Δt, noise parameters, seeds — may
+    differ from clock to clock. Each clock's stream is seeded from its ``rngs`` entry.
     """
     m = len(clocks)
     if m == 0:
@@ -157,14 +156,171 @@ def run_ensemble(
     schemes = {c.integration.scheme for c in clocks}
     if len(schemes) != 1:
         raise ValueError("an ensemble shares one integration scheme")
-    args = [kernel_args(c) for c in clocks]
-    kns = [a[6] for a in args]
+    kns = [c.noise.kernel_noise(c.integration.dt_s) for c in clocks]
     if len({(kn.code, kn.raw) for kn in kns}) != 1:
         raise ValueError("an ensemble shares one noise kind")
     if kns[0].code == 3 and len({kn.table.tobytes() for kn in kns}) != 1:
         raise ValueError("an ensemble of gas-noise clocks shares one table")
-    groups = max(1, min(m, numba.get_num_threads()))
-    serial, parallel = KERNELS[schemes.pop()]
+    need = np.broadcast_to(np.asarray(crossings, dtype=np.int64), (m,))
+    streams = [seed_state(r) for r in rngs]
+    if schemes.pop() == "rk4-events":
+        return _run_events(clocks, need, streams, block_steps, progress)
+    # one lane kernel call per escapement code (the code is a constant of the kernel)
+    runs: list[RawRun | None] = [None] * m
+    codes = [int(c.escapement.kernel_params()[0]) for c in clocks]
+    for code in sorted(set(codes)):
+        idx = [i for i in range(m) if codes[i] == code]
+        part = _run_lanes(
+            [clocks[i] for i in idx], need[idx], [streams[i] for i in idx], block_steps, progress
+        )
+        for i, r in zip(idx, part, strict=False):
+            runs[i] = r
+    return runs  # type: ignore[return-value]
+
+
+def _limits(clocks: list[Clock], need: np.ndarray) -> tuple[list[float], np.ndarray]:
+    """Start amplitudes and the most steps each clock may take."""
+    a0 = [start_amplitude_rad(cl) for cl in clocks]
+    max_steps = np.array(
+        [
+            int(
+                math.ceil(
+                    (
+                        cl.integration.max_time_factor * expected_duration_s(cl, need[i], a0[i])
+                        + 10.0 * cl.pendulum.small_amplitude_period_s
+                    )
+                    / cl.integration.dt_s
+                )
+            )
+            for i, cl in enumerate(clocks)
+        ]
+    )
+    return a0, max_steps
+
+
+def _buffer_rows(clocks: list[Clock], block_steps: int) -> int:
+    """Crossing-buffer rows for a block: 4× the periods it can hold, and a margin."""
+    dt = max(cl.integration.dt_s for cl in clocks)
+    t0 = min(cl.pendulum.small_amplitude_period_s for cl in clocks)
+    return max(64, int(4 * block_steps * dt / t0) + 16)
+
+
+def _groups(n: int) -> int:
+    return max(1, min(n, numba.get_num_threads()))
+
+
+def pack_lanes(
+    clocks: list[Clock], amplitudes_rad: list[float], streams: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lane kernel's arrays (S, RS, table) for clocks at rest at their amplitudes."""
+    w = L.WIDTH
+    n_chunks = -(-len(clocks) // w)
+    S = np.zeros(n_chunks * L.ROWS * w)
+    RS = np.zeros(n_chunks * 4 * w, dtype=np.uint64)
+    V = S.reshape(n_chunks, L.ROWS, w)
+    VR = RS.reshape(n_chunks, 4, w)
+    table = np.zeros(1)
+    fields = (K.ALPHA, K.OMEGA, K.RELAY, K.SIN, K.E_IN, K.E_DISS, K.E_NOISE, K.A_MAX, K.A_MIN)
+    for i, cl in enumerate(clocks):
+        k, c, inv_i, gamma, dt, esc, kn = kernel_args(cl)
+        st, _ = initial_state(cl, amplitudes_rad[i])
+        ch, j = divmod(i, w)
+        V[ch, list(L.STATE_ROWS), j] = st[list(fields)]
+        damp = 1.0 / (1.0 + c * 0.5 * dt)
+        params = (k, c, inv_i, damp, gamma, dt, esc[1], esc[2], esc[3], *kn.params[:5])
+        V[ch, list(L.PARAM_ROWS), j] = params
+        VR[ch, :, j] = streams[i]
+        if kn.code == 3:
+            table = kn.table
+    return S, RS, table
+
+
+def _run_lanes(
+    clocks: list[Clock],
+    need: np.ndarray,
+    streams: list[np.ndarray],
+    block_steps: int,
+    progress,
+) -> list[RawRun]:
+    """The fixed-step scheme for clocks that share an escapement code, in the lane kernel."""
+    m = len(clocks)
+    w = L.WIDTH
+    a0, max_steps = _limits(clocks, need)
+    S, RS, table = pack_lanes(clocks, a0, streams)
+    n_chunks = S.shape[0] // (L.ROWS * w)
+    code = int(clocks[0].escapement.kernel_params()[0])
+    kn0 = clocks[0].noise.kernel_noise(clocks[0].integration.dt_s)
+    groups = _groups(n_chunks)
+    bounds = np.array([g * n_chunks // groups for g in range(groups + 1)], dtype=np.int64)
+    steps = np.zeros(groups, dtype=np.int64)
+    cap = _buffer_rows(clocks, block_steps)
+    lanes = n_chunks * w
+    cross = np.empty((lanes, cap, K.C_COLS))
+    ticks = np.empty((lanes, 4 * cap, 2))
+    nc = np.zeros(lanes, dtype=np.int64)
+    nt = np.zeros(lanes, dtype=np.int64)
+    group_of = np.array([np.searchsorted(bounds, i // w, side="right") - 1 for i in range(m)])
+    dts = np.array([cl.integration.dt_s for cl in clocks])
+    cross_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
+    tick_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
+    n_cross = np.zeros(m, dtype=np.int64)
+    active = np.ones(m, dtype=np.bool_)
+    while active.any():
+        g_active = np.zeros(groups, dtype=np.bool_)
+        g_active[group_of[active]] = True
+        args = (code, kn0.code, kn0.raw, m)
+        tail = (S, RS, table, cross, ticks, nc, nt)
+        if groups == 1:
+            steps[0] += L.integrate_lanes(*args, 0, n_chunks, steps[0], block_steps, *tail)
+        else:
+            L.integrate_groups(bounds, g_active, *args, steps, block_steps, *tail)
+        for i in np.flatnonzero(active):
+            n_i, t_i = int(nc[i]), int(nt[i])
+            limit_s = max_steps[i] * dts[i]
+            if n_i:
+                rows = cross[i, :n_i]
+                rows = rows[rows[:, K.C_TIME] < limit_s][: int(need[i] - n_cross[i])]
+                if len(rows):
+                    cross_parts[i].append(rows.copy())
+                    n_cross[i] += len(rows)
+                    if progress is not None:
+                        progress.update(len(rows))
+            if t_i:
+                tick_parts[i].append(ticks[i, :t_i].copy())
+            if n_cross[i] >= need[i] or steps[group_of[i]] >= max_steps[i]:
+                active[i] = False
+        nc[:] = 0
+        nt[:] = 0
+    return [
+        _raw_run(cross_parts[i], tick_parts[i], need[i], n_cross[i], max_steps[i], dts[i], a0[i])
+        for i in range(m)
+    ]
+
+
+def _raw_run(cross_parts, tick_parts, need, n_cross, max_steps, dt, a0) -> RawRun:
+    """A clock's records; ``steps``: the steps up to its last needed crossing (or the limit)."""
+    cr = np.concatenate(cross_parts) if cross_parts else np.empty((0, K.C_COLS))
+    tk = np.concatenate(tick_parts) if tick_parts else np.empty((0, 2))
+    if len(cr):
+        tk = tk[tk[:, 0] <= cr[-1, 0]]
+    completed = bool(n_cross >= need)
+    steps = int(cr[-1, K.C_TIME] / dt) + 1 if completed and len(cr) else int(max_steps)
+    return RawRun(cr, tk, steps, completed, a0)
+
+
+def _run_events(
+    clocks: list[Clock],
+    need: np.ndarray,
+    streams: list[np.ndarray],
+    block_steps: int,
+    progress,
+) -> list[RawRun]:
+    """The event scheme: the clocks in turn (a group per core) on noise drawn in blocks."""
+    m = len(clocks)
+    args = [kernel_args(c) for c in clocks]
+    kns = [a[6] for a in args]
+    groups = _groups(m)
+    serial, parallel = EVENT_KERNELS
 
     def many(groups, *args):
         if groups == 1:
@@ -180,30 +336,16 @@ def run_ensemble(
     esc = np.stack([a[5] for a in args])
     npar = np.stack([kn.params for kn in kns])
     table = kns[0].table
-    need = np.broadcast_to(np.asarray(crossings, dtype=np.int64), (m,))
-    # keep the noise block of the whole ensemble near 16 MB (results do not depend on it)
+    # keep the noise block of the whole ensemble near 16 MB (results do not depend on
+    # it); even, so that Box–Muller pairs never straddle two blocks
     block_steps = int(min(block_steps, max(4096, MAX_BLOCK_VALUES // m)))
-    a0 = [start_amplitude_rad(cl) for cl in clocks]
+    block_steps += block_steps % 2
+    a0, max_steps = _limits(clocks, need)
     st = np.empty((m, K.ST_SIZE))
     ist = np.empty((m, K.IST_SIZE), dtype=np.int64)
     for i, cl in enumerate(clocks):
         st[i], ist[i] = initial_state(cl, a0[i])
-    max_steps = np.array(
-        [
-            int(
-                math.ceil(
-                    (
-                        cl.integration.max_time_factor * expected_duration_s(cl, need[i], a0[i])
-                        + 10.0 * cl.pendulum.small_amplitude_period_s
-                    )
-                    / cl.integration.dt_s
-                )
-            )
-            for i, cl in enumerate(clocks)
-        ]
-    )
-    t0_min = min(cl.pendulum.small_amplitude_period_s for cl in clocks)
-    cap = max(64, int(4 * block_steps * dt.max() / t0_min) + 16)
+    cap = _buffer_rows(clocks, block_steps)
     cross = np.empty((m, cap, K.C_COLS))
     ticks = np.empty((m, 4 * cap, 2))
     raw = np.zeros((m, block_steps))
@@ -211,71 +353,65 @@ def run_ensemble(
     tick_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
     n_cross = np.zeros(m, dtype=np.int64)
     active = np.ones(m, dtype=np.bool_)
-    pool = ThreadPoolExecutor(groups) if groups > 1 and m > 1 else None
-    try:
-        while active.any():
-            n_raw = np.zeros(m, dtype=np.int64)
-            todo = np.flatnonzero(active)
-            for i in todo:
-                n_raw[i] = min(block_steps, int(max_steps[i] - ist[i, K.STEP]))
+    while active.any():
+        n_raw = np.zeros(m, dtype=np.int64)
+        for i in np.flatnonzero(active):
+            n_raw[i] = min(block_steps, int(max_steps[i] - ist[i, K.STEP]))
+            draw_raw(streams[i], kns[i], int(n_raw[i]), out=raw[i])
+        offset = np.zeros(m, dtype=np.int64)
+        while True:
+            busy = active & (offset < n_raw)
+            if not busy.any():
+                break
+            many(
+                groups,
+                busy,
+                offset,
+                n_raw,
+                st,
+                ist,
+                raw,
+                k,
+                c,
+                inv_i,
+                gamma,
+                dt,
+                esc,
+                kns[0].code,
+                npar,
+                table,
+                cross,
+                ticks,
+            )
+            for i in np.flatnonzero(busy):
+                nc, nt = int(ist[i, K.NCROSS]), int(ist[i, K.NTICK])
+                if nc:
+                    take = min(nc, int(need[i] - n_cross[i]))
+                    cross_parts[i].append(cross[i, :take].copy())
+                    n_cross[i] += take
+                    if progress is not None:
+                        progress.update(take)
+                if nt:
+                    tick_parts[i].append(ticks[i, :nt].copy())
+                ist[i, K.NCROSS] = 0
+                ist[i, K.NTICK] = 0
+                if n_cross[i] >= need[i]:
+                    active[i] = False
+        active &= ist[:, K.STEP] < max_steps
+    return [
+        RawRun(
+            np.concatenate(cross_parts[i]) if cross_parts[i] else np.empty((0, K.C_COLS)),
+            _ticks_until(tick_parts[i], cross_parts[i]),
+            int(ist[i, K.STEP]),
+            bool(n_cross[i] >= need[i]),
+            a0[i],
+        )
+        for i in range(m)
+    ]
 
-            def fill(rows, n_raw=n_raw):
-                for i in rows:
-                    draw_raw(rngs[i], kns[i], int(n_raw[i]), out=raw[i])
 
-            if pool is not None and len(todo) > 1:
-                # numpy releases the GIL while it draws: the rows fill in parallel
-                list(pool.map(fill, np.array_split(todo, groups)))
-            else:
-                fill(todo)
-            offset = np.zeros(m, dtype=np.int64)
-            while True:
-                busy = active & (offset < n_raw)
-                if not busy.any():
-                    break
-                many(
-                    groups,
-                    busy,
-                    offset,
-                    n_raw,
-                    st,
-                    ist,
-                    raw,
-                    k,
-                    c,
-                    inv_i,
-                    gamma,
-                    dt,
-                    esc,
-                    kns[0].code,
-                    npar,
-                    table,
-                    cross,
-                    ticks,
-                )
-                for i in np.flatnonzero(busy):
-                    nc, nt = int(ist[i, K.NCROSS]), int(ist[i, K.NTICK])
-                    if nc:
-                        take = min(nc, int(need[i] - n_cross[i]))
-                        cross_parts[i].append(cross[i, :take].copy())
-                        n_cross[i] += take
-                        if progress is not None:
-                            progress.update(take)
-                    if nt:
-                        tick_parts[i].append(ticks[i, :nt].copy())
-                    ist[i, K.NCROSS] = 0
-                    ist[i, K.NTICK] = 0
-                    if n_cross[i] >= need[i]:
-                        active[i] = False
-            active &= ist[:, K.STEP] < max_steps
-    finally:
-        if pool is not None:
-            pool.shutdown()
-    runs = []
-    for i in range(m):
-        cr = np.concatenate(cross_parts[i]) if cross_parts[i] else np.empty((0, K.C_COLS))
-        tk = np.concatenate(tick_parts[i]) if tick_parts[i] else np.empty((0, 2))
-        if len(cr):
-            tk = tk[tk[:, 0] <= cr[-1, 0]]
-        runs.append(RawRun(cr, tk, int(ist[i, K.STEP]), bool(n_cross[i] >= need[i]), a0[i]))
-    return runs
+def _ticks_until(tick_parts, cross_parts) -> np.ndarray:
+    tk = np.concatenate(tick_parts) if tick_parts else np.empty((0, 2))
+    if cross_parts:
+        tk = tk[tk[:, 0] <= cross_parts[-1][-1, 0]]
+    return tk

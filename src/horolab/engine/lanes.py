@@ -1,0 +1,610 @@
+"""The ensemble kernel of the fixed-step scheme: many clocks per step, SIMD across clocks.
+
+Every clock ("lane") of a group takes the same step at the same time. One step of
+the group is two loops over its lanes, each straight-line code that LLVM turns
+into vector instructions, and a rare third:
+
+1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
+   raw number — on even steps a Box–Muller pair, the second kept for the odd step —
+   which the noise model turns into the torque ξ;
+2. **dynamics**: the velocity-Verlet step of :mod:`horolab.engine.kernel` (same
+   arithmetic, with :func:`horolab.engine.vecmath.sin_poly` for sin α and selects for
+   the escapement), the energy accumulators, and an *event flag*: a zero crossing, a
+   turning point or an escapement switch happened in this step;
+3. **events**, only for flagged lanes (a few steps per period): the step is
+   recomputed from the saved start state by the same function — so bit for bit the
+   same — and the crossing, tick and turning-point records are written exactly as
+   the scalar kernel writes them.
+
+No floating-point contraction or reassociation is allowed, so a lane computes the
+same bits whether it runs in a vector register or not: a clock's result does not
+depend on which, or how many, other clocks share its group.
+
+Layout. Lanes come in chunks of ``WIDTH``; all of a chunk's numbers — state, scratch
+and parameters, one row of ``WIDTH`` per field — sit in one flat float64 array
+``S[(chunk·ROWS + row)·WIDTH + lane]`` (``RS`` likewise holds the generator words).
+The row offsets are compile-time constants, so the compiler proves that rows do not
+overlap and vectorises without runtime alias checks. Records go to
+``cross[lane, cap, C_COLS]`` and ``ticks[lane, cap_t, 2]`` with counts ``n_cross``,
+``n_ticks`` (lane = chunk·WIDTH + j).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from . import kernel as K
+from .rng import next_word, normal_pair, unit
+from .vecmath import bits_of, exp_neg, fma, sin_poly
+
+#: lanes per chunk (a multiple of the widest SIMD register, 8 doubles)
+WIDTH = 32
+# rows of S: state, per-step scratch, event flag, parameters
+(
+    R_ALPHA,
+    R_OMEGA,
+    R_RELAY,
+    R_SIN,
+    R_EIN,
+    R_EDISS,
+    R_ENOISE,
+    R_AMAX,
+    R_AMIN,
+    R_XI,
+    R_A0,
+    R_W0,
+    R_S0,
+    R_SIN0,
+    R_SPARE,
+    R_FLAG,
+    R_K,
+    R_C,
+    R_INVI,
+    R_DAMP,
+    R_GAMMA,
+    R_DT,
+    R_E0,
+    R_E1,
+    R_E2,
+    R_N0,
+    R_N1,
+    R_N2,
+    R_N3,
+    R_N4,
+) = range(30)
+ROWS = 30
+#: the rows of the state the driver sets, and of the parameters, in order
+STATE_ROWS = (R_ALPHA, R_OMEGA, R_RELAY, R_SIN, R_EIN, R_EDISS, R_ENOISE, R_AMAX, R_AMIN)
+PARAM_ROWS = (
+    R_K,
+    R_C,
+    R_INVI,
+    R_DAMP,
+    R_GAMMA,
+    R_DT,
+    R_E0,
+    R_E1,
+    R_E2,
+    R_N0,
+    R_N1,
+    R_N2,
+    R_N3,
+    R_N4,
+)
+
+_FLAGS = {"cache": True, "nogil": True, "error_model": "numpy"}
+_INLINE = dict(_FLAGS, inline="always")
+
+
+@njit(**_INLINE)
+def sgn(x):
+    """sign(x) ∈ {−1, 0, 1} as a select (no branch)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit(**_INLINE)
+def torque(code, p0, p1, p2, a, w, s):
+    """Escapement torque M_E (the codes of :func:`horolab.engine.kernel.escapement_torque`)."""
+    if code == 1:
+        return p0 * s
+    if code == 2 or code == 3:
+        g = sgn(a - p1 * sgn(w))
+        return -p0 * g if code == 2 else p0 * g
+    if code == 4:
+        inside = (abs(a) < p1) & ((p2 > 0.5) | (w > 0.0))
+        return p0 * sgn(w) if inside else 0.0
+    return 0.0
+
+
+@njit(**_INLINE)
+def step(code, k, c, inv_i, damp, dt, p0, p1, p2, xi, a0, w0, s, sin0):
+    """One Verlet step (kernel docstring): (α1, ω1, relay, sin α1, M_E start, M_E end, ω½).
+
+    ``damp`` = 1/(1 + cΔt/2) (a multiplication instead of the division per step).
+    """
+    hdt = 0.5 * dt
+    m0 = torque(code, p0, p1, p2, a0, w0, s)
+    wh = fma(hdt, fma(-k, sin0, fma(m0 + xi, inv_i, -c * w0)), w0)
+    a1 = fma(dt, wh, a0)
+    if code == 1:
+        s = -1.0 if (s > 0.0) & (a1 >= p1) else (1.0 if (s < 0.0) & (a1 <= -p1) else s)
+    m1 = torque(code, p0, p1, p2, a1, wh, s)
+    sin1 = sin_poly(a1)
+    w1 = fma(hdt, fma(-k, sin1, (m1 + xi) * inv_i), wh) * damp
+    return a1, w1, s, sin1, m0, m1, wh
+
+
+@njit(**_INLINE)
+def noise_torque(ncode, q0, q1, q2, q3, q4, table, r):
+    """Noise torque from the raw number r: :func:`horolab.engine.kernel.noise_torque_scalar`
+    as selects (``table`` has at least one entry)."""
+    if ncode == 1:
+        return q0 * r
+    if ncode == 2:
+        rnd = q3 == 1.0
+        u2 = 2.0 * r
+        neg = rnd & (u2 >= 1.0)
+        u = (u2 - 1.0 if neg else u2) if rnd else r
+        v = q2 * u
+        val = q0 * v * exp_neg(-q1 * v * v)
+        return (-val if neg else val) if rnd else (val - q4 if q3 == 2.0 else val)
+    if ncode == 3:
+        n = table.shape[0]
+        i = min(int(r * n), n - 1)
+        return q0 * table[i]
+    return 0.0
+
+
+_UW = np.uint64(WIDTH)
+_UROWS = np.uint64(ROWS)
+_U4 = np.uint64(4)
+
+
+@njit(**_INLINE)
+def has_event(code, a0, a1, w0, w1, s0, s1, m0, m1):
+    """Whether the step (α0, ω0) → (α1, ω1) holds a record: an upward zero crossing, a
+    turning point, or a switch of the escapement torque (a tick)."""
+    ev = ((a0 < 0.0) & (a1 >= 0.0)) | ((w0 > 0.0) & (w1 <= 0.0)) | ((w0 < 0.0) & (w1 >= 0.0))
+    if code == 1:
+        return ev | (s1 != s0)
+    if code == 2 or code == 3:
+        return ev | ((m0 != 0.0) & (m1 != 0.0) & (sgn(m0) != sgn(m1)))
+    if code == 4:
+        return ev | ((m0 == 0.0) & (m1 != 0.0))
+    return ev
+
+
+@njit(**_INLINE)
+def ix(c, row, j):
+    """Index of (chunk c, row, lane j) in S, unsigned (no negative-index wraparound, so
+    the compiler sees affine addresses with constant row distances)."""
+    return (np.uint64(c) * _UROWS + np.uint64(row)) * _UW + np.uint64(j)
+
+
+@njit(**_INLINE)
+def wx(c, word, j):
+    """Index of (chunk c, generator word, lane j) in RS (unsigned, as :func:`ix`)."""
+    return (np.uint64(c) * _U4 + np.uint64(word)) * _UW + np.uint64(j)
+
+
+@njit(**_INLINE)
+def _noise_pass(ncode, raw_kind, even, c, width, S, RS, table):
+    """Loop 1 over chunk c: ξ of every lane for this step (into row R_XI)."""
+    if raw_kind == 1:
+        if even:
+            for j in range(width):
+                w_r, s0, s1, s2, s3 = next_word(
+                    RS[wx(c, 0, j)], RS[wx(c, 1, j)], RS[wx(c, 2, j)], RS[wx(c, 3, j)]
+                )
+                w_a, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
+                RS[wx(c, 0, j)] = s0
+                RS[wx(c, 1, j)] = s1
+                RS[wx(c, 2, j)] = s2
+                RS[wx(c, 3, j)] = s3
+                z0, z1 = normal_pair(w_r, w_a)
+                S[ix(c, R_XI, j)] = S[ix(c, R_N0, j)] * z0
+                S[ix(c, R_SPARE, j)] = z1
+        else:
+            for j in range(width):
+                S[ix(c, R_XI, j)] = S[ix(c, R_N0, j)] * S[ix(c, R_SPARE, j)]
+    elif raw_kind == 2:
+        for j in range(width):
+            w, s0, s1, s2, s3 = next_word(
+                RS[wx(c, 0, j)], RS[wx(c, 1, j)], RS[wx(c, 2, j)], RS[wx(c, 3, j)]
+            )
+            RS[wx(c, 0, j)] = s0
+            RS[wx(c, 1, j)] = s1
+            RS[wx(c, 2, j)] = s2
+            RS[wx(c, 3, j)] = s3
+            S[ix(c, R_XI, j)] = noise_torque(
+                ncode,
+                S[ix(c, R_N0, j)],
+                S[ix(c, R_N1, j)],
+                S[ix(c, R_N2, j)],
+                S[ix(c, R_N3, j)],
+                S[ix(c, R_N4, j)],
+                table,
+                unit(w),
+            )
+    else:
+        for j in range(width):
+            S[ix(c, R_XI, j)] = 0.0
+
+
+@njit(**_INLINE)
+def _dynamics_pass(code, c, width, S):
+    """Loop 2 over chunk c: the step of every lane; returns whether any lane has an event."""
+    for j in range(width):
+        a0 = S[ix(c, R_ALPHA, j)]
+        w0 = S[ix(c, R_OMEGA, j)]
+        s0 = S[ix(c, R_RELAY, j)]
+        sin0 = S[ix(c, R_SIN, j)]
+        xi = S[ix(c, R_XI, j)]
+        a1, w1, s1, sin1, m0, m1, _ = step(
+            code,
+            S[ix(c, R_K, j)],
+            S[ix(c, R_C, j)],
+            S[ix(c, R_INVI, j)],
+            S[ix(c, R_DAMP, j)],
+            S[ix(c, R_DT, j)],
+            S[ix(c, R_E0, j)],
+            S[ix(c, R_E1, j)],
+            S[ix(c, R_E2, j)],
+            xi,
+            a0,
+            w0,
+            s0,
+            sin0,
+        )
+        da = a1 - a0
+        ev = has_event(code, a0, a1, w0, w1, s0, s1, m0, m1)
+        S[ix(c, R_FLAG, j)] = 1.0 if ev else 0.0
+        S[ix(c, R_A0, j)] = a0
+        S[ix(c, R_W0, j)] = w0
+        S[ix(c, R_S0, j)] = s0
+        S[ix(c, R_SIN0, j)] = sin0
+        S[ix(c, R_ALPHA, j)] = a1
+        S[ix(c, R_OMEGA, j)] = w1
+        S[ix(c, R_RELAY, j)] = s1
+        S[ix(c, R_SIN, j)] = sin1
+        # a flagged step's energies are booked by the event pass (split at a crossing)
+        g = S[ix(c, R_GAMMA, j)]
+        S[ix(c, R_EIN, j)] += 0.0 if ev else 0.5 * (m0 + m1) * da
+        S[ix(c, R_EDISS, j)] += 0.0 if ev else g * 0.5 * (w0 + w1) * da
+        S[ix(c, R_ENOISE, j)] += 0.0 if ev else xi * da
+    # a separate integer OR over the flags (inside the loop above, or as an early
+    # exit, it would keep the loops from vectorising)
+    bits = np.int64(0)
+    for j in range(width):
+        bits |= bits_of(S[ix(c, R_FLAG, j)])
+    return bits != 0
+
+
+@njit(**_FLAGS)
+def _records(
+    code, n, lane, dt, p1, gamma, xi, a0, w0, s0, a1, w1, s1, m0, m1, wh, acc, cross, ticks, nc, nt
+):
+    """The records of step n of ``lane``, from the step's start and end: a tick, the
+    swing's extremes, an upward zero crossing; ``acc`` = [E_in, E_diss, E_noise,
+    α_max, α_min] is updated (the energies split at a crossing)."""
+    da = a1 - a0
+    d_in = 0.5 * (m0 + m1) * da
+    d_diss = gamma * 0.5 * (w0 + w1) * da
+    d_noise = xi * da
+    th = -1.0
+    side = 0.0
+    if code == 1:
+        if s1 != s0:
+            side = 1.0 if s0 > 0.0 else -1.0
+            th = K.hermite_root(a0, a1, w0, w1, dt, side * p1)
+    elif code == 2 or code == 3:
+        if m0 != 0.0 and m1 != 0.0 and K.sign(m0) != K.sign(m1):
+            if K.sign(w0) == K.sign(w1) and w1 != 0.0:
+                th = K.hermite_root(a0, a1, w0, w1, dt, p1 * K.sign(w1))
+            else:
+                th = w0 / (w0 - w1) if w0 != w1 else 0.5
+            side = -K.sign(m1) if code == 2 else K.sign(m1)
+    elif code == 4:
+        if m0 == 0.0 and m1 != 0.0:
+            side = K.sign(wh)
+            th = K.hermite_root(a0, a1, w0, w1, dt, -p1 * side)
+    if th >= 0.0:
+        ticks[lane, nt[lane], 0] = (n + th) * dt
+        ticks[lane, nt[lane], 1] = side
+        nt[lane] += 1
+    a_max, a_min = K.turning_point(a0, w0, w1, dt, acc[3], acc[4])
+    nc[lane], acc[0], acc[1], acc[2], acc[3], acc[4] = K.crossing(
+        cross,
+        lane,
+        nc[lane],
+        n,
+        dt,
+        a0,
+        a1,
+        w0,
+        w1,
+        acc[0],
+        acc[1],
+        acc[2],
+        d_in,
+        d_diss,
+        d_noise,
+        a_max,
+        a_min,
+    )
+
+
+@njit(**_FLAGS)
+def _events(code, n, c, j, S, cross, ticks, nc, nt, acc):
+    """Loop 3 for lane j of chunk c: the records of step n (the same step recomputed)."""
+    dt = S[ix(c, R_DT, j)]
+    p1 = S[ix(c, R_E1, j)]
+    a0, w0 = S[ix(c, R_A0, j)], S[ix(c, R_W0, j)]
+    s0, sin0 = S[ix(c, R_S0, j)], S[ix(c, R_SIN0, j)]
+    xi = S[ix(c, R_XI, j)]
+    a1, w1, s1, _, m0, m1, wh = step(
+        code,
+        S[ix(c, R_K, j)],
+        S[ix(c, R_C, j)],
+        S[ix(c, R_INVI, j)],
+        S[ix(c, R_DAMP, j)],
+        dt,
+        S[ix(c, R_E0, j)],
+        p1,
+        S[ix(c, R_E2, j)],
+        xi,
+        a0,
+        w0,
+        s0,
+        sin0,
+    )
+    acc[0] = S[ix(c, R_EIN, j)]
+    acc[1] = S[ix(c, R_EDISS, j)]
+    acc[2] = S[ix(c, R_ENOISE, j)]
+    acc[3] = S[ix(c, R_AMAX, j)]
+    acc[4] = S[ix(c, R_AMIN, j)]
+    lane = c * WIDTH + j
+    _records(
+        code,
+        n,
+        lane,
+        dt,
+        p1,
+        S[ix(c, R_GAMMA, j)],
+        xi,
+        a0,
+        w0,
+        s0,
+        a1,
+        w1,
+        s1,
+        m0,
+        m1,
+        wh,
+        acc,
+        cross,
+        ticks,
+        nc,
+        nt,
+    )
+    S[ix(c, R_EIN, j)] = acc[0]
+    S[ix(c, R_EDISS, j)] = acc[1]
+    S[ix(c, R_ENOISE, j)] = acc[2]
+    S[ix(c, R_AMAX, j)] = acc[3]
+    S[ix(c, R_AMIN, j)] = acc[4]
+
+
+@njit(**_INLINE)
+def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+    """A single lane (chunk 0, lane 0) by a scalar loop with its state in registers:
+    the same functions as the vector passes in the same order, so the same bits,
+    without their per-step overhead."""
+    cap_c, cap_t = cross.shape[1], ticks.shape[1]
+    if nc[0] >= cap_c or nt[0] >= cap_t:
+        return 0
+    acc = np.empty(5)
+    k, cc, inv_i = S[ix(0, R_K, 0)], S[ix(0, R_C, 0)], S[ix(0, R_INVI, 0)]
+    damp, gamma, dt = S[ix(0, R_DAMP, 0)], S[ix(0, R_GAMMA, 0)], S[ix(0, R_DT, 0)]
+    p0, p1, p2 = S[ix(0, R_E0, 0)], S[ix(0, R_E1, 0)], S[ix(0, R_E2, 0)]
+    q0, q1, q2 = S[ix(0, R_N0, 0)], S[ix(0, R_N1, 0)], S[ix(0, R_N2, 0)]
+    q3, q4 = S[ix(0, R_N3, 0)], S[ix(0, R_N4, 0)]
+    a, w, s, sn = (
+        S[ix(0, R_ALPHA, 0)],
+        S[ix(0, R_OMEGA, 0)],
+        S[ix(0, R_RELAY, 0)],
+        S[ix(0, R_SIN, 0)],
+    )
+    e_in, e_diss, e_noise = S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)]
+    spare = S[ix(0, R_SPARE, 0)]
+    r0, r1, r2, r3 = RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)]
+    done = n_steps
+    for i in range(n_steps):
+        n = step0 + i
+        if raw_kind == 1:
+            if (n & 1) == 0:
+                w_r, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
+                w_a, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
+                z0, spare = normal_pair(w_r, w_a)
+                xi = q0 * z0
+            else:
+                xi = q0 * spare
+        elif raw_kind == 2:
+            wd, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
+            xi = noise_torque(ncode, q0, q1, q2, q3, q4, table, unit(wd))
+        else:
+            xi = 0.0
+        a1, w1, s1, sn1, m0, m1, wh = step(
+            code, k, cc, inv_i, damp, dt, p0, p1, p2, xi, a, w, s, sn
+        )
+        if has_event(code, a, a1, w, w1, s, s1, m0, m1):
+            acc[0], acc[1], acc[2] = e_in, e_diss, e_noise
+            acc[3], acc[4] = S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)]
+            _records(
+                code,
+                n,
+                0,
+                dt,
+                p1,
+                gamma,
+                xi,
+                a,
+                w,
+                s,
+                a1,
+                w1,
+                s1,
+                m0,
+                m1,
+                wh,
+                acc,
+                cross,
+                ticks,
+                nc,
+                nt,
+            )
+            e_in, e_diss, e_noise = acc[0], acc[1], acc[2]
+            S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)] = acc[3], acc[4]
+        else:
+            da = a1 - a
+            e_in += 0.5 * (m0 + m1) * da
+            e_diss += gamma * 0.5 * (w + w1) * da
+            e_noise += xi * da
+        a, w, s, sn = a1, w1, s1, sn1
+        if nc[0] >= cap_c or nt[0] >= cap_t:
+            done = i + 1
+            break
+    S[ix(0, R_ALPHA, 0)], S[ix(0, R_OMEGA, 0)], S[ix(0, R_RELAY, 0)], S[ix(0, R_SIN, 0)] = (
+        a,
+        w,
+        s,
+        sn,
+    )
+    S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)] = e_in, e_diss, e_noise
+    S[ix(0, R_SPARE, 0)] = spare
+    RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)] = r0, r1, r2, r3
+    return done
+
+
+@njit(**_INLINE)
+def _run(
+    code, ncode, raw_kind, n_lanes, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
+):
+    if n_lanes == 1:
+        return _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
+    acc = np.empty(5)
+    cap_c, cap_t = cross.shape[1], ticks.shape[1]
+    for lane in range(c_lo * WIDTH, min(c_hi * WIDTH, n_lanes)):
+        if nc[lane] >= cap_c or nt[lane] >= cap_t:
+            return 0
+    for i in range(n_steps):
+        n = step0 + i
+        even = (n & 1) == 0
+        full = False
+        for c in range(c_lo, c_hi):
+            # the lanes of this chunk: a run-time trip count (a constant WIDTH would be
+            # unrolled into scalar code before the loop vectoriser saw it)
+            width = min(WIDTH, n_lanes - c * WIDTH)
+            _noise_pass(ncode, raw_kind, even, c, width, S, RS, table)
+            if _dynamics_pass(code, c, width, S):
+                for j in range(width):
+                    if S[ix(c, R_FLAG, j)] != 0.0:
+                        _events(code, n, c, j, S, cross, ticks, nc, nt, acc)
+                        lane = c * WIDTH + j
+                        full |= nc[lane] >= cap_c or nt[lane] >= cap_t
+        if full:
+            return i + 1
+    return n_steps
+
+
+@njit(**_FLAGS)
+def integrate_lanes(
+    code, ncode, raw_kind, n_lanes, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
+):
+    """Advance the lanes of chunks ``c_lo:c_hi`` (of ``n_lanes`` in all) by ``n_steps``
+    steps from step ``step0``; return the steps done.
+
+    Stops after the step that fills some lane's crossing or tick buffer (the caller
+    empties the buffers, resetting the counts ``nc``/``nt``, and calls again).
+    ``raw_kind``: 0 none, 1 normals, 2 uniforms (``ncode``, the noise code, says what
+    they become; ``table`` has at least one entry). Normals come in pairs: ``step0``
+    is the lanes' step count, the same for all of them.
+    """
+    # the relay (code 1, the paper's escapement) gets a loop nest of its own with the
+    # code a constant; the other forms share one
+    if code == 1:
+        return _run(
+            1,
+            ncode,
+            raw_kind,
+            n_lanes,
+            c_lo,
+            c_hi,
+            step0,
+            n_steps,
+            S,
+            RS,
+            table,
+            cross,
+            ticks,
+            nc,
+            nt,
+        )
+    return _run(
+        code,
+        ncode,
+        raw_kind,
+        n_lanes,
+        c_lo,
+        c_hi,
+        step0,
+        n_steps,
+        S,
+        RS,
+        table,
+        cross,
+        ticks,
+        nc,
+        nt,
+    )
+
+
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def integrate_groups(
+    bounds,
+    active,
+    code,
+    ncode,
+    raw_kind,
+    n_lanes,
+    steps,
+    n_steps,
+    S,
+    RS,
+    table,
+    cross,
+    ticks,
+    nc,
+    nt,
+):
+    """:func:`integrate_lanes` for each active group of chunks ``bounds[g]:bounds[g+1]``,
+    one group per thread; ``steps[g]`` (the group's step count) is advanced."""
+    for g in prange(bounds.shape[0] - 1):
+        if active[g]:
+            steps[g] += integrate_lanes(
+                code,
+                ncode,
+                raw_kind,
+                n_lanes,
+                bounds[g],
+                bounds[g + 1],
+                steps[g],
+                n_steps,
+                S,
+                RS,
+                table,
+                cross,
+                ticks,
+                nc,
+                nt,
+            )

@@ -1,0 +1,204 @@
+"""Branch-free elementary functions that the compiler can vectorise across clocks.
+
+numba calls the C library for ``math.sin``, ``math.log`` and ``math.exp``; a call
+stops LLVM from vectorising the loop over clocks in :mod:`horolab.engine.lanes`.
+These versions are straight-line code (range reduction by bit manipulation or
+rounding, then a fixed polynomial, selects instead of branches), so the loop
+becomes SIMD. Accuracy, tested against numpy on dense grids and random points:
+
+* :func:`log_pos` — relative error ≤ 4·10⁻¹⁶ for every positive normal double;
+* :func:`exp_neg` — relative error ≤ 10⁻¹⁵ on [−708, 0], exactly 0 below;
+* :func:`sin_poly` — absolute error ≤ 3·10⁻¹⁶ for |x| ≤ 10 (Cody–Waite reduction
+  by π; it degrades like |x|·10⁻¹⁷ for larger arguments);
+* :func:`sincos_quarter` — sin and cos on [−π/4, π/4], absolute error ≤ 2·10⁻¹⁶.
+
+Every function is compiled with ``error_model="numpy"`` (no Python-style
+zero-division checks, which would also block vectorisation) and without
+fast-math, so the vector and scalar versions of a loop give identical bits; fused
+multiply-adds are explicit (:func:`fma`, correctly rounded in both versions).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+LN2_HI = 6.93147180369123816490e-01  # ln 2 split for exact k·ln2 (fdlibm)
+LN2_LO = 1.90821492927058770002e-10
+LN2 = math.log(2.0)
+INV_LN2 = 1.0 / LN2
+PI_HI = 3.141592653589793116  # π = PI_HI + PI_LO to ~1e-32
+PI_LO = 1.2246467991473532e-16
+INV_PI = 1.0 / math.pi
+SQRT2 = math.sqrt(2.0)
+MANTISSA = np.int64((1 << 52) - 1)
+EXP_ONE = np.int64(1023 << 52)
+
+_FLAGS = {"cache": True, "nogil": True, "inline": "always", "error_model": "numpy"}
+
+
+@intrinsic
+def bits_of(typingctx, x):
+    """The IEEE-754 bits of a float64, as an int64 (a bit cast, no conversion)."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return sig, codegen
+
+
+@intrinsic
+def float_of(typingctx, x):
+    """The float64 whose IEEE-754 bits are the int64 ``x`` (inverse of :func:`bits_of`)."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
+@intrinsic
+def sqrt(typingctx, x):
+    """√x as LLVM's sqrt intrinsic (``math.sqrt`` becomes a C call that blocks SIMD)."""
+    sig = types.float64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        fn = builder.module.declare_intrinsic("llvm.sqrt", [ir.DoubleType()])
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """a·b + c with one rounding (LLVM's fma intrinsic; one instruction, SIMD-able)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        d = ir.DoubleType()
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(d, [d, d, d]), "llvm.fma.f64"
+        )
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@njit(**_FLAGS)
+def log_pos(x):
+    """ln x for a positive normal double x (x = 2^e·f, f ∈ [√½, √2), atanh series)."""
+    b = bits_of(x)
+    e = (b >> 52) - 1023
+    f = float_of((b & MANTISSA) | EXP_ONE)  # [1, 2)
+    big = f > SQRT2
+    f = f * 0.5 if big else f
+    e = e + 1 if big else e
+    s = (f - 1.0) / (f + 1.0)  # |s| ≤ 0.1716: 2·atanh(s) converges to 1e-17 by s^21
+    s2 = s * s
+    p = 1.0 / 21.0
+    p = fma(p, s2, 1.0 / 19.0)
+    p = fma(p, s2, 1.0 / 17.0)
+    p = fma(p, s2, 1.0 / 15.0)
+    p = fma(p, s2, 1.0 / 13.0)
+    p = fma(p, s2, 1.0 / 11.0)
+    p = fma(p, s2, 1.0 / 9.0)
+    p = fma(p, s2, 1.0 / 7.0)
+    p = fma(p, s2, 1.0 / 5.0)
+    p = fma(p, s2, 1.0 / 3.0)
+    ef = float(e)
+    return fma(ef, LN2_HI, 2.0 * s + fma(2.0 * s * s2, p, ef * LN2_LO))
+
+
+@njit(**_FLAGS)
+def exp_neg(x):
+    """e^x for x ≤ 0 (x = k·ln2 + r, |r| ≤ ln2/2, Taylor to r^13); 0 below −708."""
+    xc = max(x, -708.0)
+    k = math.floor(xc * INV_LN2 + 0.5)
+    kf = float(k)
+    r = fma(-kf, LN2_LO, fma(-kf, LN2_HI, xc))
+    p = 1.0 / 6227020800.0
+    p = fma(p, r, 1.0 / 479001600.0)
+    p = fma(p, r, 1.0 / 39916800.0)
+    p = fma(p, r, 1.0 / 3628800.0)
+    p = fma(p, r, 1.0 / 362880.0)
+    p = fma(p, r, 1.0 / 40320.0)
+    p = fma(p, r, 1.0 / 5040.0)
+    p = fma(p, r, 1.0 / 720.0)
+    p = fma(p, r, 1.0 / 120.0)
+    p = fma(p, r, 1.0 / 24.0)
+    p = fma(p, r, 1.0 / 6.0)
+    p = fma(p, r, 0.5)
+    p = 1.0 + fma(r * r, p, r)
+    scale = float_of((np.int64(k) + 1023) << 52)
+    return p * scale if x >= -708.0 else 0.0
+
+
+# Taylor coefficients of sin r / r in powers of r², c0..c11 (1/(2i+1)! with signs)
+_S = [(-1.0) ** i / math.factorial(2 * i + 1) for i in range(12)]
+S0, S1, S2, S3, S4, S5, S6, S7, S8, S9, S10, S11 = _S
+
+
+@njit(**_FLAGS)
+def _sin_reduced(r):
+    """sin r for |r| ≤ π/2: Taylor series to r^23 (truncation < 2e-19).
+
+    Evaluated by Estrin's scheme (a tree of fused multiply-adds, depth 4 instead of
+    Horner's 11): sin α sits on the dependency chain from one step to the next.
+    """
+    x = r * r
+    x2 = x * x
+    x4 = x2 * x2
+    x8 = x4 * x4
+    a0 = fma(S1, x, S0)
+    a1 = fma(S3, x, S2)
+    a2 = fma(S5, x, S4)
+    a3 = fma(S7, x, S6)
+    a4 = fma(S9, x, S8)
+    a5 = fma(S11, x, S10)
+    b0 = fma(a1, x2, a0)
+    b1 = fma(a3, x2, a2)
+    b2 = fma(a5, x2, a4)
+    lo = fma(b1, x4, b0)  # 1 − x/6 + … through x^7
+    # sin r = r·(lo + x^8·b2), with the leading 1 kept exact: r + r·((lo − 1) + x^8·b2)
+    return fma(r, fma(b2, x8, lo - 1.0), r)
+
+
+@njit(**_FLAGS)
+def sin_poly(x):
+    """sin x: x = kπ + r with |r| ≤ π/2 (two-part π), sin x = (−1)^k sin r."""
+    k = math.floor(x * INV_PI + 0.5)
+    kf = float(k)
+    r = fma(-kf, PI_LO, fma(-kf, PI_HI, x))
+    s = _sin_reduced(r)
+    return -s if (k & 1) else s
+
+
+@njit(**_FLAGS)
+def sincos_quarter(x):
+    """(sin x, cos x) for |x| ≤ π/4 (Taylor to x^15 and x^16, truncation < 1e-17)."""
+    x2 = x * x
+    s = -1.0 / 1307674368000.0
+    s = fma(s, x2, 1.0 / 6227020800.0)
+    s = fma(s, x2, -1.0 / 39916800.0)
+    s = fma(s, x2, 1.0 / 362880.0)
+    s = fma(s, x2, -1.0 / 5040.0)
+    s = fma(s, x2, 1.0 / 120.0)
+    s = fma(s, x2, -1.0 / 6.0)
+    s = fma(x * x2, s, x)
+    c = 1.0 / 20922789888000.0
+    c = fma(c, x2, -1.0 / 87178291200.0)
+    c = fma(c, x2, 1.0 / 479001600.0)
+    c = fma(c, x2, -1.0 / 3628800.0)
+    c = fma(c, x2, 1.0 / 40320.0)
+    c = fma(c, x2, -1.0 / 720.0)
+    c = fma(c, x2, 1.0 / 24.0)
+    c = fma(c, x2, -0.5)
+    c = fma(x2, c, 1.0)
+    return s, c
