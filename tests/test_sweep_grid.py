@@ -147,6 +147,7 @@ def test_bad_grid_fails_with_one_line_before_any_work(grid, message, monkeypatch
         raise AssertionError("work started for a bad grid")
 
     monkeypatch.setattr(sweep_worker, "run_point", no_work)
+    monkeypatch.setattr(sweep_worker, "run_points", no_work)
     monkeypatch.setattr(LocalExecutor, "map", no_work)
     args = ["sweep", "--preset", "fig5", *FAST, "--periods", "5", "--grid", grid]
     assert main([*args, "--grid", "pendulum.mass_kg=1,2"]) == 2

@@ -30,7 +30,7 @@ def base():
 
 
 class Interrupted(LocalExecutor):
-    """In-process executor that is 'killed' (KeyboardInterrupt) after ``k`` runs."""
+    """In-process executor that is "killed" (KeyboardInterrupt) after ``k`` batches."""
 
     def __init__(self, k):
         super().__init__(1)
@@ -50,10 +50,10 @@ class Counting(LocalExecutor):
         super().__init__(1)
         self.computed = []
 
-    def map(self, fn, items):
-        for item in items:
-            self.computed.append((item.index, item.repeat))
-            yield fn(item)
+    def map(self, fn, batches):
+        for batch in batches:
+            self.computed.extend((p.index, p.repeat) for p in batch)
+            yield fn(batch)
 
 
 def rows_by_run(table):
@@ -65,18 +65,19 @@ def test_interrupted_sweep_resumes_without_repeating(tmp_path, base):
     full = sweep(base, GRID, 5, 7, repeats=2, executor=LocalExecutor(1))
     out = tmp_path / "s.parquet"
     with pytest.raises(KeyboardInterrupt):
-        sweep(base, GRID, 5, 7, repeats=2, executor=Interrupted(5), out=out)
+        # interrupted after the first batch (one worker: two batches of six runs)
+        sweep(base, GRID, 5, 7, repeats=2, executor=Interrupted(1), out=out)
     assert not out.exists()
     journal = journal_path(out)
     lines = journal.read_text().splitlines()
-    assert len(lines) == 1 + 5  # header + the five finished runs
+    assert len(lines) == 1 + 6  # header + the six finished runs
     assert json.loads(lines[0])["seed"] == 7
     counter = Counting()
     resumed = sweep(base, GRID, 5, 7, repeats=2, executor=counter, out=out)
     done_before = {(json.loads(x)["point"], json.loads(x)["repeat"]) for x in lines[1:]}
-    assert len(counter.computed) == 12 - 5
+    assert len(counter.computed) == 12 - 6
     assert not done_before & set(counter.computed)
-    assert resumed.reused == 5 and resumed.computed == 7
+    assert resumed.reused == 6 and resumed.computed == 6
     assert not journal.exists() and out.exists()
     table = pq.read_table(out)
     points, repeats = table.column("point").to_pylist(), table.column("repeat").to_pylist()
@@ -89,28 +90,29 @@ def test_cli_resume_after_interrupt(tmp_path, monkeypatch, capsys):
     out = tmp_path / "c.parquet"
     args = ["sweep", "--preset", "fig5", *FAST, "--periods", "5", "--seed", "3", "--workers", "1"]
     args += ["--grid", GRID[1], "--repeats", "2", "--out", str(out)]
-    real = sweep_worker.run_point
+    real = sweep_worker.run_points
     calls = []
 
-    def dies_after_two(point):
-        if len(calls) == 2:
+    def dies_after_one_batch(points):
+        if calls:
             raise KeyboardInterrupt
-        calls.append((point.index, point.repeat))
-        return real(point)
+        calls.extend((p.index, p.repeat) for p in points)
+        return real(points)
 
-    monkeypatch.setattr(sweep_worker, "run_point", dies_after_two)
+    monkeypatch.setattr(sweep_worker, "run_points", dies_after_one_batch)
     assert main(args) == 130
     assert "rerun the same command to resume" in capsys.readouterr().err
     first = list(calls)
+    assert 1 <= len(first) < 6
 
-    def counted(point):
-        calls.append((point.index, point.repeat))
-        return real(point)
+    def counted(points):
+        calls.extend((p.index, p.repeat) for p in points)
+        return real(points)
 
-    monkeypatch.setattr(sweep_worker, "run_point", counted)
+    monkeypatch.setattr(sweep_worker, "run_points", counted)
     assert main(args) == 0
-    assert "2 runs resumed" in capsys.readouterr().out
-    assert len(calls) == 6 and len(set(calls)) == 6 and set(first).isdisjoint(calls[2:])
+    assert f"{len(first)} runs resumed" in capsys.readouterr().out
+    assert len(calls) == 6 and len(set(calls)) == 6 and set(first).isdisjoint(calls[len(first) :])
     # finished, the same command refuses to overwrite; --force recomputes
     assert main(args) == 2
     assert "exists; pass --force" in capsys.readouterr().err
@@ -162,7 +164,7 @@ def test_killed_process_loses_nothing_and_repeats_nothing(tmp_path, base):
 def test_journal_of_another_sweep_is_refused(tmp_path, base, capsys):
     out = tmp_path / "j.parquet"
     with pytest.raises(KeyboardInterrupt):
-        sweep(base, GRID, 5, 1, executor=Interrupted(2), out=out)
+        sweep(base, GRID, 5, 1, executor=Interrupted(1), out=out)
     args = ["sweep", "--preset", "fig5", *FAST, "--workers", "1", "--out", str(out)]
     args += ["--grid", GRID[0], "--grid", GRID[1]]
     for extra, message in [
@@ -181,7 +183,7 @@ def test_journal_of_another_sweep_is_refused(tmp_path, base, capsys):
 def test_resume_without_seed_adopts_the_journals(tmp_path, base):
     out = tmp_path / "n.parquet"
     with pytest.raises(KeyboardInterrupt):
-        sweep(base, GRID, 5, None, executor=Interrupted(3), out=out)
+        sweep(base, GRID, 5, None, executor=Interrupted(1), out=out)
     seed = json.loads(journal_path(out).read_text().splitlines()[0])["seed"]
     result = sweep(base, GRID, 5, None, executor=Counting(), out=out)
     assert result.seed == seed and result.reused == 3 and result.computed == 3
@@ -203,7 +205,7 @@ def test_journal_is_locked(tmp_path, base):
 def test_damaged_journal_line_is_an_error(tmp_path, base):
     out = tmp_path / "d.parquet"
     with pytest.raises(KeyboardInterrupt):
-        sweep(base, GRID, 5, 1, executor=Interrupted(3), out=out)
+        sweep(base, GRID, 5, 1, executor=Interrupted(1), out=out)
     journal = journal_path(out)
     lines = journal.read_text().splitlines(keepends=True)
     lines[1] = "garbage\n"

@@ -265,15 +265,25 @@ def _run_lanes(
     tick_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
     n_cross = np.zeros(m, dtype=np.int64)
     active = np.ones(m, dtype=np.bool_)
+    period_steps = np.array(
+        [
+            cl.pendulum.free_period_s(min(max(a, 1e-6), 3.0)) / cl.integration.dt_s
+            for cl, a in zip(clocks, a0, strict=True)
+        ]
+    )
     while active.any():
         g_active = np.zeros(groups, dtype=np.bool_)
         g_active[group_of[active]] = True
+        # near the end, ask for about the steps the slowest clock still needs (the lanes
+        # of a group all step together: steps past a clock's last crossing are wasted)
+        left = (need - n_cross)[active] * period_steps[active] * 1.02 + 256
+        n_steps = int(min(block_steps, max(left.max(), 1024)))
         args = (code, kn0.code, kn0.raw, m)
         tail = (S, RS, table, cross, ticks, nc, nt)
         if groups == 1:
-            steps[0] += L.integrate_lanes(*args, 0, n_chunks, steps[0], block_steps, *tail)
+            steps[0] += L.integrate_lanes(*args, 0, n_chunks, steps[0], n_steps, *tail)
         else:
-            L.integrate_groups(bounds, g_active, *args, steps, block_steps, *tail)
+            L.integrate_groups(bounds, g_active, *args, steps, n_steps, *tail)
         for i in np.flatnonzero(active):
             n_i, t_i = int(nc[i]), int(nt[i])
             limit_s = max_steps[i] * dts[i]

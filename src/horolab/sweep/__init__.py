@@ -18,7 +18,7 @@ from .api import SweepResult, sweep
 from .executors import DaskExecutor, Executor, LocalExecutor, available_cores
 from .grid import GridAxis, parse_grid
 from .plan import Plan, Point, make_plan
-from .worker import run_point
+from .worker import run_point, run_points
 
 __all__ = [
     "DaskExecutor",
@@ -32,5 +32,6 @@ __all__ = [
     "make_plan",
     "parse_grid",
     "run_point",
+    "run_points",
     "sweep",
 ]

@@ -65,6 +65,28 @@ class SweepResult:
         return arrow_table(self._rows, self.metadata)
 
 
+#: Most points in one task: two chunks of the lane kernel.
+MAX_BATCH = 64
+
+
+def make_batches(points: list, workers: int) -> list[list]:
+    """Split the runs into tasks of consecutive points: about two per worker (so that
+    every worker is busy and a batch in flight holds few runs), at most ``MAX_BATCH``
+    each. Neighbouring points share their configuration but for the grid values, so a
+    batch is usually one ensemble."""
+    if not points:
+        return []
+    size = max(1, min(MAX_BATCH, -(-len(points) // (2 * max(1, workers)))))
+    return [points[i : i + size] for i in range(0, len(points), size)]
+
+
+def _parallelism(executor: Executor) -> int:
+    workers = getattr(executor, "workers", None)
+    if isinstance(workers, int) and workers > 0:
+        return workers
+    return available_cores()
+
+
 def sweep(
     base_config: dict[str, Any],
     grid: Iterable[str | GridAxis] | Mapping[str, Sequence[Any]] | None,
@@ -95,7 +117,8 @@ def sweep(
         on every core); not closed here.
     out : Parquet file to write. A journal ``out + ".journal"`` records each finished
         run; calling again with the same arguments resumes and computes only the runs
-        that are missing.
+        that are missing. Runs go to the executor in batches (:func:`make_batches`),
+        each batch one ensemble where its points allow.
     force : overwrite ``out`` and discard a journal of another sweep.
     progress : show a progress bar (None: on a terminal).
     command : the command line, recorded in the metadata.
@@ -121,15 +144,17 @@ def sweep(
             with progress_bar(total, "sweep", " points", enabled=progress, initial=reused) as bar:
                 bar.unit_scale = False  # whole points: "3/80", not "3.00/80.0"
                 bar.refresh()
-                for row in executor.map(_worker.run_point, todo):
-                    key = (int(row["point"]), int(row["repeat"]))
-                    if key in done:  # an executor that retried a task
-                        continue
-                    done[key] = row
-                    computed += 1
-                    if journal is not None:
-                        journal.append(row)
-                    bar.update(1)
+                batches = make_batches(todo, _parallelism(executor))
+                for rows in executor.map(_worker.run_points, batches):
+                    for row in rows:
+                        key = (int(row["point"]), int(row["repeat"]))
+                        if key in done:  # an executor that retried a task
+                            continue
+                        done[key] = row
+                        computed += 1
+                        if journal is not None:
+                            journal.append(row)
+                        bar.update(1)
     finally:
         if own and executor is not None:
             executor.close()  # type: ignore[union-attr]

@@ -7,8 +7,9 @@ each finished point is saved at once. Any other ``map`` works too, in order — 
 builtin :func:`map`, a :class:`concurrent.futures.ProcessPoolExecutor`, or
 ``distributed.Client.get_executor()``.
 
-Every executor runs the same function, :func:`horolab.sweep.worker.run_point`;
-there is no distribution code of our own beyond submitting it.
+Every executor runs the same function, :func:`horolab.sweep.worker.run_points` (a
+batch of points per task); there is no distribution code of our own beyond
+submitting it.
 """
 
 from __future__ import annotations
@@ -70,7 +71,14 @@ class LocalExecutor:
     def _get_pool(self) -> cf.ProcessPoolExecutor:
         if self._pool is None:
             ctx = multiprocessing.get_context(self.context)
-            self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+            # each process gets its share of the cores for numba's threads
+            threads = max(1, available_cores() // self.workers)
+            self._pool = cf.ProcessPoolExecutor(
+                max_workers=self.workers,
+                mp_context=ctx,
+                initializer=_share_cores,
+                initargs=(threads,),
+            )
         return self._pool
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
@@ -128,7 +136,7 @@ class DaskExecutor:
     client : an existing ``distributed.Client`` (not closed by :meth:`close`).
     timeout_s : how long to wait for the scheduler.
 
-    Each point is one task, ``client.submit(run_point, point, pure=False)``; results
+    Each batch of points is one task, ``client.submit(run_points, batch, pure=False)``; results
     come back through ``distributed.as_completed``. The workers need the same horolab
     version as this process (checked once, on connecting).
     """
@@ -146,6 +154,11 @@ class DaskExecutor:
 
     def __repr__(self) -> str:
         return f"DaskExecutor({self.address or self._client!r})"
+
+    @property
+    def workers(self) -> int:
+        """Threads the cluster's workers offer (how many tasks run at once)."""
+        return max(1, sum(self.client.nthreads().values()))
 
     @property
     def client(self) -> Any:
@@ -206,6 +219,13 @@ class DaskExecutor:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _share_cores(threads: int) -> None:
+    """Worker-process start: numba's parallel kernels use ``threads`` threads."""
+    import numba
+
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
 
 
 def _horolab_version() -> str:

@@ -1,9 +1,12 @@
-"""The one function every executor runs: a sweep point → its row of results.
+"""The one function every executor runs: a batch of sweep points → their rows.
 
-:func:`run_point` is the only place where a sweep calls the simulator, so that a
-batched kernel can later replace it without touching executors or storage. It is a
-pure, module-level function (picklable by reference), used unchanged in-process, in
-a process pool and on Dask workers.
+:func:`run_points` is the only place where a sweep calls the simulator. Points of a
+batch that share the integration scheme and the noise kind run as one ensemble
+(:func:`horolab.simulate_ensemble`, the lane kernel: SIMD across points); each row is
+exactly what :func:`run_point` — a single :func:`horolab.simulate` — gives for that
+point (a clock's result does not depend on the clocks it ran with). Both are pure,
+module-level functions (picklable by reference), used unchanged in-process, in a
+process pool and on Dask workers.
 """
 
 from __future__ import annotations
@@ -11,8 +14,42 @@ from __future__ import annotations
 from typing import Any
 
 from ..config import clock_from_config
-from ..simulate import simulate
+from ..simulate import simulate, simulate_ensemble
 from .plan import Point
+
+
+def _row(point: Point, result) -> dict[str, Any]:
+    return {
+        "point": point.index,
+        "repeat": point.repeat,
+        "seed_entropy": int(result.seed["entropy"]),
+        "seed_spawn_key": [int(k) for k in result.seed["spawn_key"]],
+        "summary": dict(result.summary),
+    }
+
+
+def run_points(points: list[Point]) -> list[dict[str, Any]]:
+    """Simulate a batch of sweep points; one row per point, in the batch's order.
+
+    Points that share the scheme and the noise kind (and table) run as one ensemble.
+    """
+    clocks = [clock_from_config(p.config) for p in points]
+    groups: dict[tuple, list[int]] = {}
+    for i, c in enumerate(clocks):
+        kn = c.noise.kernel_noise(c.integration.dt_s)
+        key = (c.integration.scheme, kn.code, kn.raw, kn.table.tobytes(), points[i].periods)
+        groups.setdefault(key, []).append(i)
+    rows: list[dict[str, Any] | None] = [None] * len(points)
+    for idx in groups.values():
+        results = simulate_ensemble(
+            [clocks[i] for i in idx],
+            periods=points[idx[0]].periods,
+            seeds=[points[i].seed_sequence() for i in idx],
+            progress=False,
+        )
+        for i, result in zip(idx, results, strict=True):
+            rows[i] = _row(points[i], result)
+    return rows  # type: ignore[return-value]
 
 
 def run_point(point: Point) -> dict[str, Any]:
@@ -25,13 +62,7 @@ def run_point(point: Point) -> dict[str, Any]:
     """
     clock = clock_from_config(point.config)
     result = simulate(clock, periods=point.periods, seed=point.seed_sequence(), progress=False)
-    return {
-        "point": point.index,
-        "repeat": point.repeat,
-        "seed_entropy": int(result.seed["entropy"]),
-        "seed_spawn_key": [int(k) for k in result.seed["spawn_key"]],
-        "summary": dict(result.summary),
-    }
+    return _row(point, result)
 
 
 def warm_up(delay_s: float = 0.0) -> int:
