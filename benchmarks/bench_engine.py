@@ -32,7 +32,8 @@ def _lanes_call(clock, n_clocks: int, steps: int) -> None:
     nc = np.zeros(lanes, dtype=np.int64)
     nt = np.zeros(lanes, dtype=np.int64)
     code = int(clock.escapement.kernel_params()[0])
-    args = (code, kn.code, kn.raw, n_clocks, 0, n_chunks, 0, steps)
+    widths = np.array([min(L.WIDTH, n_clocks - c * L.WIDTH) for c in range(n_chunks)])
+    args = (code, kn.code, kn.raw, widths, 0, n_chunks, 0, steps)
     done = L.integrate_lanes(*args, S, RS, table, cross, ticks, nc, nt)
     assert done == steps
 

@@ -61,6 +61,38 @@ def fig5(
     )
 
 
+def _kernel_only(clock, m: int, steps: int) -> float:
+    """Wall seconds of the lane kernel alone for m copies of ``clock`` (own streams)."""
+    import numba
+
+    from horolab.engine import kernel as K
+    from horolab.engine import lanes as L
+    from horolab.engine.ensemble import lane_layout, pack_lanes
+    from horolab.engine.rng import seed_state
+
+    groups = max(1, min(m, numba.get_num_threads()))
+    widths, lanes = lane_layout(m, groups)
+    streams = [seed_state(np.random.default_rng(i)) for i in range(m)]
+    S, RS, table = pack_lanes([clock] * m, [0.17] * m, streams, lanes)
+    n_chunks = len(widths)
+    bounds = np.array([g * n_chunks // groups for g in range(groups + 1)], dtype=np.int64)
+    n_lanes = n_chunks * L.WIDTH
+    cross = np.empty((n_lanes, steps // 40000 + 16, K.C_COLS))
+    ticks = np.empty((n_lanes, steps // 10000 + 64, 2))
+    nc = np.zeros(n_lanes, dtype=np.int64)
+    nt = np.zeros(n_lanes, dtype=np.int64)
+    kn = clock.noise.kernel_noise(clock.integration.dt_s)
+    done = np.zeros(groups, dtype=np.int64)
+    active = np.ones(groups, dtype=np.bool_)
+    args = (bounds, active, 1, kn.code, kn.raw, widths, done)
+    L.integrate_groups(*args, 16, S, RS, table, cross, ticks, nc, nt)
+    nc[:] = 0
+    nt[:] = 0
+    t0 = time.perf_counter()
+    L.integrate_groups(*args, steps, S, RS, table, cross, ticks, nc, nt)
+    return time.perf_counter() - t0
+
+
 def ensemble_section() -> dict:
     clock = fig5()
     p = clock.pendulum
@@ -76,64 +108,59 @@ def ensemble_section() -> dict:
     t0 = time.perf_counter()
     simulate_ensemble([fig5(transient=0)] * 2, periods=2, seeds=[0, 1])
     jit_ens = time.perf_counter() - t0
+    cores = os.cpu_count() or 1
 
-    rows = [
-        {
-            "what": "naive scalar numba loop, np.random per step (baseline)",
-            "clocks": 1,
-            "ns per clock-step (wall)": ns_naive,
-            "ns per clock-step per core": ns_naive,
-            "speed-up": 1.0,
+    def row(what, clocks, ns_wall, per_core=True):
+        return {
+            "what": what,
+            "clocks": clocks,
+            "ns per clock-step (wall)": ns_wall,
+            "ns per clock-step per core": ns_wall * (cores if per_core else 1),
+            "speed-up": ns_naive / ns_wall,
         }
-    ]
+
+    rows = [row("naive scalar numba loop, np.random per step (baseline)", 1, ns_naive, False)]
     clock = fig5(start="steady")
-    r = simulate(clock, periods=100, seed=0)
+    simulate(clock, periods=5, seed=0)
     t0 = time.perf_counter()
     r = simulate(clock, periods=100, seed=0)
-    ns_single = (time.perf_counter() - t0) / r.raw.steps * 1e9
     rows.append(
-        {
-            "what": "simulate(): one clock, kernel + numpy noise blocks",
-            "clocks": 1,
-            "ns per clock-step (wall)": ns_single,
-            "ns per clock-step per core": ns_single,
-            "speed-up": ns_naive / ns_single,
-        }
+        row(
+            "simulate(): one clock (scalar loop of the lane kernel)",
+            1,
+            (time.perf_counter() - t0) / r.raw.steps * 1e9,
+            False,
+        )
     )
-    cores = os.cpu_count() or 1
     for m in (64, 256):
+        steps = 2_000_000 if m == 64 else 500_000
+        rows.append(
+            row(
+                "lane kernel alone, noise drawn in place",
+                m,
+                _kernel_only(clock, m, steps) / (m * steps) * 1e9,
+            )
+        )
+    for m, periods in ((64, 50), (256, 15)):
         # start "steady": the limit-cycle search (a few one-period runs per clock) is set-up,
         # not integration
         clocks = [
             fig5(torque=0.001 + 0.009 * i / (m - 1), transient=0, start="steady") for i in range(m)
         ]
         t0 = time.perf_counter()
-        res = simulate_ensemble(
-            clocks, periods=10 if m == 64 else 4, seeds=np.random.SeedSequence(1).spawn(m)
-        )
+        res = simulate_ensemble(clocks, periods=periods, seeds=np.random.SeedSequence(1).spawn(m))
         wall = time.perf_counter() - t0
         steps = sum(x.raw.steps for x in res)
-        ns = wall / steps * 1e9
         rows.append(
-            {
-                "what": "simulate_ensemble(), torques 0.1–1 Ncm",
-                "clocks": m,
-                "ns per clock-step (wall)": ns,
-                "ns per clock-step per core": ns * cores,
-                "speed-up": ns_naive / ns,
-            }
+            row(f"simulate_ensemble(), torques 0.1–1 Ncm, {periods} periods", m, wall / steps * 1e9)
         )
-    rng = np.random.default_rng(0)
-    block = np.empty(1 << 18)
-    t0 = time.perf_counter()
-    for _ in range(80):
-        rng.standard_normal(out=block)
-    ns_noise = (time.perf_counter() - t0) / (80 * block.size) * 1e9
     notes = (
         f"JIT (or cache load): naive loop {jit_naive:.2f} s, ensemble kernel {jit_ens:.2f} s, not "
-        f"included. {cores} cores. numpy's standard_normal alone costs {ns_noise:.1f} ns per draw "
-        "here: with one normal per clock-step the noise, not the dynamics, bounds the ensemble. "
-        "Target (issue 7): ≤ 3 ns per clock-step per core, ≥ 20× the naive loop."
+        f"included. {cores} cores; per core = wall × {cores}. The ensemble rows count only "
+        "the steps each clock needs (up to its last recorded crossing): the steps its lanes "
+        "take past that, waiting for the slowest clock, and the set-up (amplitudes, the "
+        "period tables) are in the wall time. Target (issue 7): ≤ 3 ns per clock-step per "
+        "core, ≥ 20× the naive loop."
     )
     return {
         "title": "Ensemble kernel vs naive scalar loop (fixed 20 µs scheme, noise included)",

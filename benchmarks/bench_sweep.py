@@ -6,10 +6,10 @@ apart. Timed sweeps alternate between the executors compared and each time is th
 best of ``REPEATS`` runs, so that load from other processes on the machine hurts the
 comparison as little as it can (the load average is recorded in the notes).
 
-The Fig. 5 sweep (2 Q × 40 torques × 2,000 periods at 20 µs) is measured at a
-documented fraction — 100 periods per point — and extrapolated by the number of
-integration steps (each point's cost is proportional to the steps it integrates,
-transient included; the per-point overhead is milliseconds).
+The Fig. 5 sweep (2 Q × 40 torques × 2,000 periods at 20 µs) is run in full.
+
+The 1-worker baseline runs in-process with numba held to one thread (a sweep's
+batches are parallel ensembles, which would otherwise use every core).
 """
 
 from __future__ import annotations
@@ -27,7 +27,23 @@ SCALING_PERIODS = 100
 REPEATS = 5
 FIG5_GRID = ["pendulum.quality_factor=1000,4000", "escapement.torque_Nm=0.0005:0.01:40"]
 FIG5_PERIODS = 2000
-FIG5_FRACTION = 100
+
+
+class OneThread(LocalExecutor):
+    """In-process, one worker, numba held to one thread: the 1-core baseline."""
+
+    def __init__(self) -> None:
+        super().__init__(1)
+
+    def map(self, fn, items):
+        import numba
+
+        before = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            yield from super().map(fn, items)
+        finally:
+            numba.set_num_threads(before)
 
 
 def _timed(fn):
@@ -74,7 +90,7 @@ def run() -> list[dict]:
 
     # --- JIT / start-up, apart -------------------------------------------------------
     t_jit, _ = _timed(warm_up)
-    serial = LocalExecutor(1)
+    serial = OneThread()
     pool = LocalExecutor(2)
     t_pool_start, _ = _timed(pool.warm_up)
 
@@ -85,7 +101,7 @@ def run() -> list[dict]:
     n = len(r1)
     rows = [
         {
-            "executor": "in-process, 1 worker (baseline)",
+            "executor": "in-process, 1 worker, 1 thread (baseline)",
             "points": n,
             "wall s": t1,
             "ns/step": t1 / steps * 1e9,
@@ -153,46 +169,32 @@ def run() -> list[dict]:
     )
 
     # --- Fig. 5 sweep, end to end ----------------------------------------------------
-    t_f, r_f = _run(cfg, FIG5_GRID, FIG5_FRACTION, pool)
+    t_f, r_f = _run(cfg, FIG5_GRID, FIG5_PERIODS, pool)
     pool.close()
-    stopped = int((~r_f.columns["completed"].astype(bool)).sum())
+    stopped = int((~r_f.columns["counts_time"].astype(bool)).sum())
     steps_f = _steps(r_f)
-    steps_full = _steps(r_f, periods=FIG5_PERIODS)
-    t_full = t_f * steps_full / steps_f
-    t_idle = t2 / steps * steps_full  # at the best 2-worker rate measured above
     fig_rows = [
         {
-            "run": f"2 Q × 40 torques × {FIG5_FRACTION} periods (measured)",
+            "run": f"2 Q × 40 torques × {FIG5_PERIODS} periods",
             "points": len(r_f),
             "steps": steps_f,
             "wall s": t_f,
             "ns/step": t_f / steps_f * 1e9,
         },
-        {
-            "run": f"2 Q × 40 torques × {FIG5_PERIODS} periods (extrapolated)",
-            "points": len(r_f),
-            "steps": steps_full,
-            "wall s": t_full,
-            "ns/step": t_f / steps_f * 1e9,
-        },
     ]
-    verdict = "meets" if t_full < 120 else "misses"
+    verdict = "meets" if t_f < 120 else "misses"
     sections.append(
         {
             "title": "Fig. 5 sweep end to end, 2 local workers (target: < 2 min)",
             "rows": fig_rows,
             "notes": (
                 f"Grid `{FIG5_GRID[0]}` × `{FIG5_GRID[1]}` on the fig5 preset (Δt = 20 µs, "
-                f"20 transient periods), 2 warm local workers. The full {FIG5_PERIODS}-period "
-                f"sweep is not run here: it is the measured {FIG5_FRACTION}-period fraction "
-                "scaled by the number of integration steps (recorded + transient periods at "
-                f"each point's mean period). Estimate ≈ {t_full:.0f} s = {t_full / 60:.1f} min "
-                f"({verdict} the 2-minute target with the single-clock kernel); at the best "
-                f"2-worker rate of the scaling test it would be ≈ {t_idle / 60:.1f} min. "
-                f"{stopped} of the 80 clocks stopped (region 1; a stopped clock runs to the "
-                "time limit, 3× the expected duration, and would cost more than its steps "
-                f"here say). Load average (1 min): {load_start} at the start, {_load()} at "
-                "the end of this benchmark — other work on the machine slows it."
+                f"20 transient periods), 2 warm local workers, each running its batches of "
+                f"points as lane-kernel ensembles; measured in full: {t_f:.0f} s = "
+                f"{t_f / 60:.1f} min ({verdict} the 2-minute target). {stopped} of the 80 "
+                "clocks do not count time (region 1). Load average (1 min): "
+                f"{load_start} at the start, {_load()} at the end of this benchmark — other "
+                "work on the machine slows it."
             ),
         }
     )

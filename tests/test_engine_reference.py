@@ -30,8 +30,8 @@ from horolab.engine import lanes as L
 from horolab.engine.driver import draw_raw, kernel_args
 from horolab.engine.ensemble import pack_lanes
 from horolab.engine.kernel_events import integrate_chunk_events
-from horolab.engine.rng import seed_state
 from horolab.engine.reference import reference_run, reference_run_events
+from horolab.engine.rng import seed_state
 from horolab.model.escapements import ESCAPEMENTS
 from horolab.model.noise import NOISES
 
@@ -86,7 +86,8 @@ def lanes_run(clock: Clock, seeds: list[int], steps: int, alpha0: float = 0.3):
     nc = np.zeros(lanes, dtype=np.int64)
     nt = np.zeros(lanes, dtype=np.int64)
     code = int(clock.escapement.kernel_params()[0])
-    args = (code, kn.code, kn.raw, m, 0, n_chunks)
+    widths = np.array([min(L.WIDTH, m - c * L.WIDTH) for c in range(n_chunks)])
+    args = (code, kn.code, kn.raw, widths, 0, n_chunks)
     done = L.integrate_lanes(*args, 0, steps, S, RS, table, cross, ticks, nc, nt)
     assert done == steps
     return [(cross[i, : nc[i]], ticks[i, : nt[i]]) for i in range(m)], raws

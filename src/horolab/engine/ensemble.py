@@ -209,12 +209,30 @@ def _groups(n: int) -> int:
     return max(1, min(n, numba.get_num_threads()))
 
 
+def lane_layout(n_clocks: int, groups: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Chunk widths and each clock's lane: the clocks spread evenly over enough chunks
+    for ``groups`` threads (at most WIDTH lanes each)."""
+    n_chunks = max(-(-n_clocks // L.WIDTH), min(groups, n_clocks))
+    widths = np.array(
+        [n_clocks // n_chunks + (c < n_clocks % n_chunks) for c in range(n_chunks)],
+        dtype=np.int64,
+    )
+    lanes = np.concatenate([c * L.WIDTH + np.arange(wc) for c, wc in enumerate(widths)])
+    return widths, lanes.astype(np.int64)
+
+
 def pack_lanes(
-    clocks: list[Clock], amplitudes_rad: list[float], streams: list[np.ndarray]
+    clocks: list[Clock],
+    amplitudes_rad: list[float],
+    streams: list[np.ndarray],
+    lanes: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The lane kernel's arrays (S, RS, table) for clocks at rest at their amplitudes."""
+    """The lane kernel's arrays (S, RS, table) for clocks at rest at their amplitudes;
+    clock i in lane ``lanes[i]`` (default: one after the other)."""
     w = L.WIDTH
-    n_chunks = -(-len(clocks) // w)
+    if lanes is None:
+        lanes = np.arange(len(clocks))
+    n_chunks = int(lanes.max()) // w + 1
     S = np.zeros(n_chunks * L.ROWS * w)
     RS = np.zeros(n_chunks * 4 * w, dtype=np.uint64)
     V = S.reshape(n_chunks, L.ROWS, w)
@@ -224,7 +242,7 @@ def pack_lanes(
     for i, cl in enumerate(clocks):
         k, c, inv_i, gamma, dt, esc, kn = kernel_args(cl)
         st, _ = initial_state(cl, amplitudes_rad[i])
-        ch, j = divmod(i, w)
+        ch, j = divmod(int(lanes[i]), w)
         V[ch, list(L.STATE_ROWS), j] = st[list(fields)]
         damp = 1.0 / (1.0 + c * 0.5 * dt)
         params = (k, c, inv_i, damp, gamma, dt, esc[1], esc[2], esc[3], *kn.params[:5])
@@ -246,11 +264,13 @@ def _run_lanes(
     m = len(clocks)
     w = L.WIDTH
     a0, max_steps = _limits(clocks, need)
-    S, RS, table = pack_lanes(clocks, a0, streams)
-    n_chunks = S.shape[0] // (L.ROWS * w)
+    groups = _groups(m)
+    widths, lane = lane_layout(m, groups)
+    n_chunks = len(widths)
+    groups = min(groups, n_chunks)
+    S, RS, table = pack_lanes(clocks, a0, streams, lane)
     code = int(clocks[0].escapement.kernel_params()[0])
     kn0 = clocks[0].noise.kernel_noise(clocks[0].integration.dt_s)
-    groups = _groups(n_chunks)
     bounds = np.array([g * n_chunks // groups for g in range(groups + 1)], dtype=np.int64)
     steps = np.zeros(groups, dtype=np.int64)
     cap = _buffer_rows(clocks, block_steps)
@@ -259,7 +279,7 @@ def _run_lanes(
     ticks = np.empty((lanes, 4 * cap, 2))
     nc = np.zeros(lanes, dtype=np.int64)
     nt = np.zeros(lanes, dtype=np.int64)
-    group_of = np.array([np.searchsorted(bounds, i // w, side="right") - 1 for i in range(m)])
+    group_of = np.searchsorted(bounds, lane // w, side="right") - 1
     dts = np.array([cl.integration.dt_s for cl in clocks])
     cross_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
     tick_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
@@ -278,17 +298,18 @@ def _run_lanes(
         # of a group all step together: steps past a clock's last crossing are wasted)
         left = (need - n_cross)[active] * period_steps[active] * 1.02 + 256
         n_steps = int(min(block_steps, max(left.max(), 1024)))
-        args = (code, kn0.code, kn0.raw, m)
+        args = (code, kn0.code, kn0.raw, widths)
         tail = (S, RS, table, cross, ticks, nc, nt)
         if groups == 1:
             steps[0] += L.integrate_lanes(*args, 0, n_chunks, steps[0], n_steps, *tail)
         else:
             L.integrate_groups(bounds, g_active, *args, steps, n_steps, *tail)
         for i in np.flatnonzero(active):
-            n_i, t_i = int(nc[i]), int(nt[i])
+            q = lane[i]
+            n_i, t_i = int(nc[q]), int(nt[q])
             limit_s = max_steps[i] * dts[i]
             if n_i:
-                rows = cross[i, :n_i]
+                rows = cross[q, :n_i]
                 rows = rows[rows[:, K.C_TIME] < limit_s][: int(need[i] - n_cross[i])]
                 if len(rows):
                     cross_parts[i].append(rows.copy())
@@ -296,7 +317,7 @@ def _run_lanes(
                     if progress is not None:
                         progress.update(len(rows))
             if t_i:
-                tick_parts[i].append(ticks[i, :t_i].copy())
+                tick_parts[i].append(ticks[q, :t_i].copy())
             if n_cross[i] >= need[i] or steps[group_of[i]] >= max_steps[i]:
                 active[i] = False
         nc[:] = 0

@@ -488,13 +488,13 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
 
 @njit(**_INLINE)
 def _run(
-    code, ncode, raw_kind, n_lanes, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
+    code, ncode, raw_kind, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
 ):
-    if n_lanes == 1:
+    if widths.shape[0] == 1 and widths[0] == 1:
         return _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
     acc = np.empty(5)
     cap_c, cap_t = cross.shape[1], ticks.shape[1]
-    for lane in range(c_lo * WIDTH, min(c_hi * WIDTH, n_lanes)):
+    for lane in range(c_lo * WIDTH, c_hi * WIDTH):
         if nc[lane] >= cap_c or nt[lane] >= cap_t:
             return 0
     for i in range(n_steps):
@@ -504,7 +504,7 @@ def _run(
         for c in range(c_lo, c_hi):
             # the lanes of this chunk: a run-time trip count (a constant WIDTH would be
             # unrolled into scalar code before the loop vectoriser saw it)
-            width = min(WIDTH, n_lanes - c * WIDTH)
+            width = widths[c]
             _noise_pass(ncode, raw_kind, even, c, width, S, RS, table)
             if _dynamics_pass(code, c, width, S):
                 for j in range(width):
@@ -519,9 +519,9 @@ def _run(
 
 @njit(**_FLAGS)
 def integrate_lanes(
-    code, ncode, raw_kind, n_lanes, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
+    code, ncode, raw_kind, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
 ):
-    """Advance the lanes of chunks ``c_lo:c_hi`` (of ``n_lanes`` in all) by ``n_steps``
+    """Advance the lanes of chunks ``c_lo:c_hi`` (``widths[c]`` lanes in chunk c) by ``n_steps``
     steps from step ``step0``; return the steps done.
 
     Stops after the step that fills some lane's crossing or tick buffer (the caller
@@ -537,7 +537,7 @@ def integrate_lanes(
             1,
             ncode,
             raw_kind,
-            n_lanes,
+            widths,
             c_lo,
             c_hi,
             step0,
@@ -554,7 +554,7 @@ def integrate_lanes(
         code,
         ncode,
         raw_kind,
-        n_lanes,
+        widths,
         c_lo,
         c_hi,
         step0,
@@ -576,7 +576,7 @@ def integrate_groups(
     code,
     ncode,
     raw_kind,
-    n_lanes,
+    widths,
     steps,
     n_steps,
     S,
@@ -595,7 +595,7 @@ def integrate_groups(
                 code,
                 ncode,
                 raw_kind,
-                n_lanes,
+                widths,
                 bounds[g],
                 bounds[g + 1],
                 steps[g],

@@ -174,8 +174,22 @@ class DaskExecutor:
                 ) from None
         if not self._checked:
             self._check_versions()
+            self._share_cores()
             self._checked = True
         return self._client
+
+    def _share_cores(self) -> None:
+        """Give each worker process its share of its machine's cores for numba's threads
+        (Dask runs ``nthreads`` tasks at once in a worker; each ensemble is parallel too)."""
+        from urllib.parse import urlparse
+
+        nthreads = self._client.nthreads()
+        per_host: dict[str | None, int] = {}
+        for addr, n in nthreads.items():
+            host = urlparse(addr).hostname
+            per_host[host] = per_host.get(host, 0) + n
+        for addr in nthreads:
+            self._client.run(_share_cores, -per_host[urlparse(addr).hostname], workers=[addr])
 
     def _check_versions(self) -> None:
         from .. import __version__
@@ -222,10 +236,13 @@ class DaskExecutor:
 
 
 def _share_cores(threads: int) -> None:
-    """Worker-process start: numba's parallel kernels use ``threads`` threads."""
+    """Worker-process start: numba's parallel kernels use ``threads`` threads (a
+    negative value −n: this machine's cores shared among n concurrent tasks)."""
     import numba
 
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    if threads < 0:
+        threads = max(1, available_cores() // -threads)
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
 
 
 def _horolab_version() -> str:
