@@ -3,7 +3,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench bench-reproduce lint clean
+.PHONY: demo test bench bench-reproduce lint clean clean-cache
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,5 +27,11 @@ lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
 
-clean:
+# numba's cache is keyed by the file of each compiled function only: after editing a
+# module whose functions are inlined into kernels elsewhere (engine/vecmath.py,
+# engine/rng.py, engine/kernel.py), drop the compiled kernels
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
+
+clean: clean-cache
 	rm -rf $(VENV) build *.egg-info src/*.egg-info

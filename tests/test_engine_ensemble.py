@@ -67,3 +67,19 @@ def test_ensemble_rejects_mixed_noise_kinds():
         )
     with pytest.raises(HorolabError, match="seeds for"):
         simulate_ensemble([_clock()], periods=3, seeds=[1, 2])
+
+
+@pytest.mark.parametrize(
+    "noise", [WhiteNoise(std_Nm=2e-3), MaxwellBoltzmannNoise(amplitude_Nm=0.05, sign="random")]
+)
+def test_vector_lanes_equal_single_runs(noise):
+    """40 clocks fill SIMD lanes over two chunks (one per thread); the clocks that ran
+    in vector registers equal their single runs bit for bit."""
+    clocks = [
+        _clock(q=300.0 + 20.0 * i, torque=0.004 + 0.0002 * i, dt=2e-4, noise=noise)
+        for i in range(40)
+    ]
+    seeds = np.random.SeedSequence(9).spawn(40)
+    together = simulate_ensemble(clocks, periods=8, seeds=seeds)
+    for i in (0, 7, 19, 20, 33, 39):
+        _same(together[i], simulate(clocks[i], periods=8, seed=seeds[i]))

@@ -7,26 +7,33 @@ into vector instructions, and a rare third:
 1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
    raw number — on even steps a Box–Muller pair, the second kept for the odd step —
    which the noise model turns into the torque ξ;
-2. **dynamics**: the velocity-Verlet step of :mod:`horolab.engine.kernel` (same
-   arithmetic, with :func:`horolab.engine.vecmath.sin_poly` for sin α and selects for
-   the escapement), the energy accumulators, and an *event flag*: a zero crossing, a
-   turning point or an escapement switch happened in this step;
+2. **dynamics**: the velocity-Verlet step of :mod:`horolab.engine.kernel` (the same
+   scheme; :func:`horolab.engine.vecmath.sin_poly` for sin α, explicit fused
+   multiply-adds, 1/(1 + cΔt/2) as a factor, selects for the escapement), the energy
+   accumulators, and an *event flag*: a zero crossing, a turning point or an
+   escapement switch happened in this step;
 3. **events**, only for flagged lanes (a few steps per period): the step is
    recomputed from the saved start state by the same function — so bit for bit the
    same — and the crossing, tick and turning-point records are written exactly as
    the scalar kernel writes them.
 
-No floating-point contraction or reassociation is allowed, so a lane computes the
-same bits whether it runs in a vector register or not: a clock's result does not
-depend on which, or how many, other clocks share its group.
+A single clock runs a scalar loop (:func:`_run_one`) over the same functions in the
+same order, with its state in registers.
 
-Layout. Lanes come in chunks of ``WIDTH``; all of a chunk's numbers — state, scratch
-and parameters, one row of ``WIDTH`` per field — sit in one flat float64 array
-``S[(chunk·ROWS + row)·WIDTH + lane]`` (``RS`` likewise holds the generator words).
-The row offsets are compile-time constants, so the compiler proves that rows do not
-overlap and vectorises without runtime alias checks. Records go to
-``cross[lane, cap, C_COLS]`` and ``ticks[lane, cap_t, 2]`` with counts ``n_cross``,
-``n_ticks`` (lane = chunk·WIDTH + j).
+No floating-point contraction or reassociation is allowed (fused multiply-adds are
+explicit and correctly rounded everywhere), so a lane computes the same bits in a
+vector register, in the scalar remainder or in the single-clock loop: a clock's
+result does not depend on which, or how many, other clocks share its group.
+
+Layout. Lanes come in chunks of at most ``WIDTH`` (chunk c holds ``widths[c]``); all
+of a chunk's numbers — state, scratch and parameters, one row of ``WIDTH`` per field
+— sit in one flat float64 array ``S[(chunk·ROWS + row)·WIDTH + lane]`` (``RS``
+likewise holds the generator words). The row offsets are compile-time constants, so
+the compiler proves that rows do not overlap and vectorises without runtime alias
+checks; the indices are unsigned (no negative-index wraparound), and the trip count
+is a run-time value (a constant one would be unrolled into scalar code before the
+loop vectoriser saw it). Records go to ``cross[lane, cap, C_COLS]`` and
+``ticks[lane, cap_t, 2]`` with counts ``nc``, ``nt`` (lane = chunk·WIDTH + j).
 """
 
 from __future__ import annotations
