@@ -65,8 +65,8 @@ def test_interrupted_sweep_resumes_without_repeating(tmp_path, base):
     full = sweep(base, GRID, 5, 7, repeats=2, executor=LocalExecutor(1))
     out = tmp_path / "s.parquet"
     with pytest.raises(KeyboardInterrupt):
-        # interrupted after the first batch (one worker: two batches of six runs)
-        sweep(base, GRID, 5, 7, repeats=2, executor=Interrupted(1), out=out)
+        # interrupted after the first of two batches of six runs
+        sweep(base, GRID, 5, 7, repeats=2, executor=Interrupted(1), out=out, batch=6)
     assert not out.exists()
     journal = journal_path(out)
     lines = journal.read_text().splitlines()
@@ -89,7 +89,7 @@ def test_interrupted_sweep_resumes_without_repeating(tmp_path, base):
 def test_cli_resume_after_interrupt(tmp_path, monkeypatch, capsys):
     out = tmp_path / "c.parquet"
     args = ["sweep", "--preset", "fig5", *FAST, "--periods", "5", "--seed", "3", "--workers", "1"]
-    args += ["--grid", GRID[1], "--repeats", "2", "--out", str(out)]
+    args += ["--grid", GRID[1], "--repeats", "2", "--out", str(out), "--batch", "2"]
     real = sweep_worker.run_points
     calls = []
 
@@ -164,7 +164,7 @@ def test_killed_process_loses_nothing_and_repeats_nothing(tmp_path, base):
 def test_journal_of_another_sweep_is_refused(tmp_path, base, capsys):
     out = tmp_path / "j.parquet"
     with pytest.raises(KeyboardInterrupt):
-        sweep(base, GRID, 5, 1, executor=Interrupted(1), out=out)
+        sweep(base, GRID, 5, 1, executor=Interrupted(1), out=out, batch=3)
     args = ["sweep", "--preset", "fig5", *FAST, "--workers", "1", "--out", str(out)]
     args += ["--grid", GRID[0], "--grid", GRID[1]]
     for extra, message in [
@@ -183,7 +183,7 @@ def test_journal_of_another_sweep_is_refused(tmp_path, base, capsys):
 def test_resume_without_seed_adopts_the_journals(tmp_path, base):
     out = tmp_path / "n.parquet"
     with pytest.raises(KeyboardInterrupt):
-        sweep(base, GRID, 5, None, executor=Interrupted(1), out=out)
+        sweep(base, GRID, 5, None, executor=Interrupted(1), out=out, batch=3)
     seed = json.loads(journal_path(out).read_text().splitlines()[0])["seed"]
     result = sweep(base, GRID, 5, None, executor=Counting(), out=out)
     assert result.seed == seed and result.reused == 3 and result.computed == 3
@@ -205,7 +205,7 @@ def test_journal_is_locked(tmp_path, base):
 def test_damaged_journal_line_is_an_error(tmp_path, base):
     out = tmp_path / "d.parquet"
     with pytest.raises(KeyboardInterrupt):
-        sweep(base, GRID, 5, 1, executor=Interrupted(1), out=out)
+        sweep(base, GRID, 5, 1, executor=Interrupted(1), out=out, batch=3)
     journal = journal_path(out)
     lines = journal.read_text().splitlines(keepends=True)
     lines[1] = "garbage\n"

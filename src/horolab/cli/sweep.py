@@ -40,6 +40,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None, help="root seed (default: fresh, recorded)")
     p.add_argument("--repeats", type=int, default=1, help="runs (seeds) per point (default 1)")
     p.add_argument("--out", metavar="FILE.parquet", help="results table (Parquet)")
+    p.add_argument(
+        "--batch",
+        type=int,
+        default=None,
+        metavar="N",
+        help="at most N runs per task, run as one ensemble (default: one task per worker, "
+        "at most 64); an interrupt loses the tasks in flight",
+    )
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: all cores)"
@@ -73,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
         raise HorolabError(f"--periods {args.periods} must be >= 2")
     if args.repeats < 1:
         raise HorolabError(f"--repeats {args.repeats} must be >= 1")
+    if args.batch is not None and args.batch < 1:
+        raise HorolabError(f"--batch {args.batch} must be >= 1")
     plan = make_plan(cfg, args.grids, args.periods, args.seed, args.repeats)  # fail early
     if args.out:
         check_outputs(args.out, args.force)
@@ -92,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
             force=args.force,
             progress=args.progress,
             command=command_line(),
+            batch=args.batch,
         )
     except KeyboardInterrupt:
         if args.out:

@@ -69,14 +69,17 @@ class SweepResult:
 MAX_BATCH = 64
 
 
-def make_batches(points: list, workers: int) -> list[list]:
-    """Split the runs into tasks of consecutive points: about two per worker (so that
-    every worker is busy and a batch in flight holds few runs), at most ``MAX_BATCH``
-    each. Neighbouring points share their configuration but for the grid values, so a
-    batch is usually one ensemble."""
+def make_batches(points: list, workers: int, batch: int | None = None) -> list[list]:
+    """Split the runs into tasks of consecutive points: one per worker (every worker
+    busy, ensembles as wide as the sweep allows), at most ``MAX_BATCH`` each (so that a
+    batch in flight, lost if the sweep is interrupted, holds few runs). Neighbouring
+    points share their configuration but for the grid values, so a batch is usually
+    one ensemble."""
     if not points:
         return []
-    size = max(1, min(MAX_BATCH, -(-len(points) // (2 * max(1, workers)))))
+    size = max(1, min(MAX_BATCH, -(-len(points) // max(1, workers))))
+    if batch is not None:
+        size = batch
     return [points[i : i + size] for i in range(0, len(points), size)]
 
 
@@ -99,6 +102,7 @@ def sweep(
     force: bool = False,
     progress: bool | None = None,
     command: str | None = None,
+    batch: int | None = None,
 ) -> SweepResult:
     """Simulate every point of a parameter grid.
 
@@ -122,10 +126,14 @@ def sweep(
     force : overwrite ``out`` and discard a journal of another sweep.
     progress : show a progress bar (None: on a terminal).
     command : the command line, recorded in the metadata.
+    batch : most runs per task (default: :func:`make_batches` decides). Results do not
+        depend on it.
 
     The grid is validated and every point built before any work starts: a bad grid
     raises :class:`~horolab.errors.HorolabError` with one line.
     """
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
+        raise HorolabError(f"batch = {batch!r} must be an integer >= 1")
     plan = make_plan(base_config, grid, periods, seed, repeats)
     path = check_outputs(out, force) if out is not None else None
     journal = Journal(journal_path(path)) if path is not None else None
@@ -144,7 +152,7 @@ def sweep(
             with progress_bar(total, "sweep", " points", enabled=progress, initial=reused) as bar:
                 bar.unit_scale = False  # whole points: "3/80", not "3.00/80.0"
                 bar.refresh()
-                batches = make_batches(todo, _parallelism(executor))
+                batches = make_batches(todo, _parallelism(executor), batch)
                 for rows in executor.map(_worker.run_points, batches):
                     for row in rows:
                         key = (int(row["point"]), int(row["repeat"]))
