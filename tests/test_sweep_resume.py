@@ -126,7 +126,7 @@ def test_killed_process_loses_nothing_and_repeats_nothing(tmp_path, base):
     periods = 150
     cmd = [sys.executable, "-m", "horolab", "sweep", "--preset", "fig5", *FAST]
     cmd += ["--grid", grid[0], "--periods", str(periods), "--seed", "11", "--workers", "1"]
-    cmd += ["--out", str(out)]
+    cmd += ["--out", str(out), "--batch", "2"]
     journal = journal_path(out)
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
