@@ -1,6 +1,6 @@
 """Sweeps: 1 vs 2 local workers, Dask against local processes, and the Fig. 5 sweep.
 
-Every executor runs the same :func:`horolab.sweep.run_point`. Workers are started and
+Every executor runs the same :func:`horolab.sweep.run_points`. Workers are started and
 their compiled kernels loaded (``warm_up``) before timing; that start-up is reported
 apart. Timed sweeps alternate between the executors compared and each time is the
 best of ``REPEATS`` runs, so that load from other processes on the machine hurts the
@@ -161,7 +161,7 @@ def run() -> list[dict]:
                 },
             ],
             "notes": (
-                f"Same sweep as above, same `run_point`; best of {REPEATS} alternating runs "
+                f"Same sweep as above, same `run_points`; best of {REPEATS} alternating runs "
                 "each; identical tables (checked). Connecting and loading the kernels on the "
                 f"Dask workers: {t_dask_start:.2f} s, not in the times."
             ),
