@@ -328,12 +328,18 @@ def _run_lanes(
     ]
 
 
-def _raw_run(cross_parts, tick_parts, need, n_cross, max_steps, dt, a0) -> RawRun:
-    """A clock's records; ``steps``: the steps up to its last needed crossing (or the limit)."""
+def _joined(cross_parts, tick_parts) -> tuple[np.ndarray, np.ndarray]:
+    """A clock's crossing and tick records, joined; no tick after the last crossing."""
     cr = np.concatenate(cross_parts) if cross_parts else np.empty((0, K.C_COLS))
     tk = np.concatenate(tick_parts) if tick_parts else np.empty((0, 2))
     if len(cr):
         tk = tk[tk[:, 0] <= cr[-1, 0]]
+    return cr, tk
+
+
+def _raw_run(cross_parts, tick_parts, need, n_cross, max_steps, dt, a0) -> RawRun:
+    """A clock's records; ``steps``: the steps up to its last needed crossing (or the limit)."""
+    cr, tk = _joined(cross_parts, tick_parts)
     completed = bool(n_cross >= need)
     steps = int(cr[-1, K.C_TIME] / dt) + 1 if completed and len(cr) else int(max_steps)
     return RawRun(cr, tk, steps, completed, a0)
@@ -429,20 +435,8 @@ def _run_events(
                 if n_cross[i] >= need[i]:
                     active[i] = False
         active &= ist[:, K.STEP] < max_steps
-    return [
-        RawRun(
-            np.concatenate(cross_parts[i]) if cross_parts[i] else np.empty((0, K.C_COLS)),
-            _ticks_until(tick_parts[i], cross_parts[i]),
-            int(ist[i, K.STEP]),
-            bool(n_cross[i] >= need[i]),
-            a0[i],
-        )
-        for i in range(m)
-    ]
-
-
-def _ticks_until(tick_parts, cross_parts) -> np.ndarray:
-    tk = np.concatenate(tick_parts) if tick_parts else np.empty((0, 2))
-    if cross_parts:
-        tk = tk[tk[:, 0] <= cross_parts[-1][-1, 0]]
-    return tk
+    runs = []
+    for i in range(m):
+        cr, tk = _joined(cross_parts[i], tick_parts[i])
+        runs.append(RawRun(cr, tk, int(ist[i, K.STEP]), bool(n_cross[i] >= need[i]), a0[i]))
+    return runs

@@ -105,38 +105,18 @@ _INLINE = dict(_FLAGS, inline="always")
 
 
 @njit(**_INLINE)
-def sgn(x):
-    """sign(x) ∈ {−1, 0, 1} as a select (no branch)."""
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
-
-
-@njit(**_INLINE)
-def torque(code, p0, p1, p2, a, w, s):
-    """Escapement torque M_E (the codes of :func:`horolab.engine.kernel.escapement_torque`)."""
-    if code == 1:
-        return p0 * s
-    if code == 2 or code == 3:
-        g = sgn(a - p1 * sgn(w))
-        return -p0 * g if code == 2 else p0 * g
-    if code == 4:
-        inside = (abs(a) < p1) & ((p2 > 0.5) | (w > 0.0))
-        return p0 * sgn(w) if inside else 0.0
-    return 0.0
-
-
-@njit(**_INLINE)
 def step(code, k, c, inv_i, damp, dt, p0, p1, p2, xi, a0, w0, s, sin0):
     """One Verlet step (kernel docstring): (α1, ω1, relay, sin α1, M_E start, M_E end, ω½).
 
     ``damp`` = 1/(1 + cΔt/2) (a multiplication instead of the division per step).
     """
     hdt = 0.5 * dt
-    m0 = torque(code, p0, p1, p2, a0, w0, s)
+    m0 = K.escapement_torque(code, p0, p1, p2, a0, w0, s)
     wh = fma(hdt, fma(-k, sin0, fma(m0 + xi, inv_i, -c * w0)), w0)
     a1 = fma(dt, wh, a0)
     if code == 1:
         s = -1.0 if (s > 0.0) & (a1 >= p1) else (1.0 if (s < 0.0) & (a1 <= -p1) else s)
-    m1 = torque(code, p0, p1, p2, a1, wh, s)
+    m1 = K.escapement_torque(code, p0, p1, p2, a1, wh, s)
     sin1 = sin_poly(a1)
     w1 = fma(hdt, fma(-k, sin1, (m1 + xi) * inv_i), wh) * damp
     return a1, w1, s, sin1, m0, m1, wh
@@ -176,7 +156,7 @@ def has_event(code, a0, a1, w0, w1, s0, s1, m0, m1):
     if code == 1:
         return ev | (s1 != s0)
     if code == 2 or code == 3:
-        return ev | ((m0 != 0.0) & (m1 != 0.0) & (sgn(m0) != sgn(m1)))
+        return ev | ((m0 != 0.0) & (m1 != 0.0) & (K.sign(m0) != K.sign(m1)))
     if code == 4:
         return ev | ((m0 == 0.0) & (m1 != 0.0))
     return ev
