@@ -15,6 +15,7 @@ import math
 import os
 import time
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -63,7 +64,6 @@ def fig5(
 
 def _kernel_only(clock, m: int, steps: int) -> float:
     """Wall seconds of the lane kernel alone for m copies of ``clock`` (own streams)."""
-    import numba
 
     from horolab.engine import kernel as K
     from horolab.engine import lanes as L
@@ -132,15 +132,22 @@ def ensemble_section() -> dict:
             False,
         )
     )
-    for m in (64, 256):
-        steps = 2_000_000 if m == 64 else 500_000
-        rows.append(
-            row(
-                "lane kernel alone, noise drawn in place",
-                m,
-                _kernel_only(clock, m, steps) / (m * steps) * 1e9,
-            )
-        )
+    # all threads, then one: the time one core spends per clock-step when it does not
+    # share the machine with a second busy core (which costs each 5–15 % here)
+    threads = numba.get_num_threads()
+    runs = (
+        ("lane kernel alone, noise drawn in place", threads, 2_000_000),
+        ("lane kernel alone, one thread", 1, 1_000_000),
+    )
+    try:
+        for label, n_threads, steps64 in runs:
+            numba.set_num_threads(n_threads)
+            for m in (64, 256):
+                steps = steps64 if m == 64 else steps64 // 4
+                ns = _kernel_only(clock, m, steps) / (m * steps) * 1e9
+                rows.append(row(label, m, ns, per_core=n_threads > 1))
+    finally:
+        numba.set_num_threads(threads)
     for m, periods in ((64, 50), (256, 15)):
         # start "steady": the limit-cycle search (a few one-period runs per clock) is set-up,
         # not integration
@@ -156,7 +163,8 @@ def ensemble_section() -> dict:
         )
     notes = (
         f"JIT (or cache load): naive loop {jit_naive:.2f} s, ensemble kernel {jit_ens:.2f} s, not "
-        f"included. {cores} cores; per core = wall × {cores}. The ensemble rows count only "
+        f"included. {cores} cores; per core = wall × {cores}, except in the one-thread rows "
+        "(their wall time is one core's). The ensemble rows count only "
         "the steps each clock needs (up to its last recorded crossing): the steps its lanes "
         "take past that, waiting for the slowest clock, and the set-up (amplitudes, the "
         "period tables) are in the wall time. Target (issue 7): ≤ 3 ns per clock-step per "

@@ -43,7 +43,7 @@ from numba import njit, prange
 
 from . import kernel as K
 from .rng import next_word, normal_pair, unit
-from .vecmath import bits_of, exp_neg, fma, sin_poly
+from .vecmath import bits_of, exp_neg, fma, prefer_wide_vectors, sin_poly
 
 #: lanes per chunk (a multiple of the widest SIMD register, 8 doubles)
 WIDTH = 32
@@ -53,17 +53,17 @@ WIDTH = 32
     R_OMEGA,
     R_RELAY,
     R_SIN,
+    _R_ALPHA1,
+    _R_OMEGA1,
+    _R_RELAY1,
+    _R_SIN1,
+    R_XI,
+    R_XI1,
     R_EIN,
     R_EDISS,
     R_ENOISE,
     R_AMAX,
     R_AMIN,
-    R_XI,
-    R_A0,
-    R_W0,
-    R_S0,
-    R_SIN0,
-    R_SPARE,
     R_FLAG,
     R_K,
     R_C,
@@ -81,6 +81,10 @@ WIDTH = 32
     R_N4,
 ) = range(30)
 ROWS = 30
+#: the state (α, ω, relay, sin α) is double-buffered: step n reads the set at
+#: ``(n & 1)·SET`` and writes the other, so the start of a flagged step is still there
+#: for the event pass; ξ of an even step is in R_XI, of an odd one in R_XI1
+SET = 4
 #: the rows of the state the driver sets, and of the parameters, in order
 STATE_ROWS = (R_ALPHA, R_OMEGA, R_RELAY, R_SIN, R_EIN, R_EDISS, R_ENOISE, R_AMAX, R_AMIN)
 PARAM_ROWS = (
@@ -115,7 +119,9 @@ def step(code, k, c, inv_i, damp, dt, p0, p1, p2, xi, a0, w0, s, sin0):
     wh = fma(hdt, fma(-k, sin0, fma(m0 + xi, inv_i, -c * w0)), w0)
     a1 = fma(dt, wh, a0)
     if code == 1:
-        s = -1.0 if (s > 0.0) & (a1 >= p1) else (1.0 if (s < 0.0) & (a1 <= -p1) else s)
+        # the relay s = ±1 flips once α·s reaches α_r: at +α_r going out on the +
+        # side, at −α_r on the − side (s·α is exact: the same rule as two comparisons)
+        s = -s if s * a1 >= p1 else s
     m1 = K.escapement_torque(code, p0, p1, p2, a1, wh, s)
     sin1 = sin_poly(a1)
     w1 = fma(hdt, fma(-k, sin1, (m1 + xi) * inv_i), wh) * damp
@@ -150,16 +156,17 @@ _U4 = np.uint64(4)
 
 @njit(**_INLINE)
 def has_event(code, a0, a1, w0, w1, s0, s1, m0, m1):
-    """Whether the step (α0, ω0) → (α1, ω1) holds a record: an upward zero crossing, a
-    turning point, or a switch of the escapement torque (a tick)."""
-    ev = ((a0 < 0.0) & (a1 >= 0.0)) | ((w0 > 0.0) & (w1 <= 0.0)) | ((w0 < 0.0) & (w1 >= 0.0))
+    """Whether the step (α0, ω0) → (α1, ω1) may hold a record: an upward zero crossing,
+    a turning point, or a switch of the escapement torque (a tick).
+
+    A cheap superset (α or ω reaches or changes sign, in either direction; the relay or
+    the torque changes): a flagged step without a record is booked by the event pass
+    exactly as the vector pass would have booked it, so only the records decide.
+    """
+    ev = min(a0 * a1, w0 * w1) <= 0.0
     if code == 1:
         return ev | (s1 != s0)
-    if code == 2 or code == 3:
-        return ev | ((m0 != 0.0) & (m1 != 0.0) & (K.sign(m0) != K.sign(m1)))
-    if code == 4:
-        return ev | ((m0 == 0.0) & (m1 != 0.0))
-    return ev
+    return ev | (m0 != m1)
 
 
 @njit(**_INLINE)
@@ -176,10 +183,14 @@ def wx(c, word, j):
 
 
 @njit(**_INLINE)
-def _noise_pass(ncode, raw_kind, even, c, width, S, RS, table):
-    """Loop 1 over chunk c: ξ of every lane for this step (into row R_XI)."""
+def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
+    """Loop 1 over chunk c: ξ of every lane for this step, into row R_XI + odd.
+
+    Normals come in Box–Muller pairs: an even step draws both, for itself and for the
+    odd step after it (which then has nothing to draw). No noise: the ξ rows stay 0.
+    """
     if raw_kind == 1:
-        if even:
+        if odd == 0:
             for j in range(width):
                 w_r, s0, s1, s2, s3 = next_word(
                     RS[wx(c, 0, j)], RS[wx(c, 1, j)], RS[wx(c, 2, j)], RS[wx(c, 3, j)]
@@ -190,11 +201,9 @@ def _noise_pass(ncode, raw_kind, even, c, width, S, RS, table):
                 RS[wx(c, 2, j)] = s2
                 RS[wx(c, 3, j)] = s3
                 z0, z1 = normal_pair(w_r, w_a)
-                S[ix(c, R_XI, j)] = S[ix(c, R_N0, j)] * z0
-                S[ix(c, R_SPARE, j)] = z1
-        else:
-            for j in range(width):
-                S[ix(c, R_XI, j)] = S[ix(c, R_N0, j)] * S[ix(c, R_SPARE, j)]
+                q0 = S[ix(c, R_N0, j)]
+                S[ix(c, R_XI, j)] = q0 * z0
+                S[ix(c, R_XI1, j)] = q0 * z1
     elif raw_kind == 2:
         for j in range(width):
             w, s0, s1, s2, s3 = next_word(
@@ -204,7 +213,7 @@ def _noise_pass(ncode, raw_kind, even, c, width, S, RS, table):
             RS[wx(c, 1, j)] = s1
             RS[wx(c, 2, j)] = s2
             RS[wx(c, 3, j)] = s3
-            S[ix(c, R_XI, j)] = noise_torque(
+            S[ix(c, R_XI + odd, j)] = noise_torque(
                 ncode,
                 S[ix(c, R_N0, j)],
                 S[ix(c, R_N1, j)],
@@ -214,20 +223,21 @@ def _noise_pass(ncode, raw_kind, even, c, width, S, RS, table):
                 table,
                 unit(w),
             )
-    else:
-        for j in range(width):
-            S[ix(c, R_XI, j)] = 0.0
 
 
 @njit(**_INLINE)
-def _dynamics_pass(code, c, width, S):
-    """Loop 2 over chunk c: the step of every lane; returns whether any lane has an event."""
+def _dynamics_pass(code, c, width, S, odd):
+    """Loop 2 over chunk c: the step of every lane, from state set ``odd`` to the other
+    (``odd`` is a literal 0 or 1 at each call, so every row offset is a constant);
+    returns whether any lane has an event."""
+    b0 = odd * SET
+    b1 = SET - b0
     for j in range(width):
-        a0 = S[ix(c, R_ALPHA, j)]
-        w0 = S[ix(c, R_OMEGA, j)]
-        s0 = S[ix(c, R_RELAY, j)]
-        sin0 = S[ix(c, R_SIN, j)]
-        xi = S[ix(c, R_XI, j)]
+        a0 = S[ix(c, R_ALPHA + b0, j)]
+        w0 = S[ix(c, R_OMEGA + b0, j)]
+        s0 = S[ix(c, R_RELAY + b0, j)]
+        sin0 = S[ix(c, R_SIN + b0, j)]
+        xi = S[ix(c, R_XI + odd, j)]
         a1, w1, s1, sin1, m0, m1, _ = step(
             code,
             S[ix(c, R_K, j)],
@@ -244,22 +254,19 @@ def _dynamics_pass(code, c, width, S):
             s0,
             sin0,
         )
-        da = a1 - a0
         ev = has_event(code, a0, a1, w0, w1, s0, s1, m0, m1)
         S[ix(c, R_FLAG, j)] = 1.0 if ev else 0.0
-        S[ix(c, R_A0, j)] = a0
-        S[ix(c, R_W0, j)] = w0
-        S[ix(c, R_S0, j)] = s0
-        S[ix(c, R_SIN0, j)] = sin0
-        S[ix(c, R_ALPHA, j)] = a1
-        S[ix(c, R_OMEGA, j)] = w1
-        S[ix(c, R_RELAY, j)] = s1
-        S[ix(c, R_SIN, j)] = sin1
-        # a flagged step's energies are booked by the event pass (split at a crossing)
-        g = S[ix(c, R_GAMMA, j)]
-        S[ix(c, R_EIN, j)] += 0.0 if ev else 0.5 * (m0 + m1) * da
-        S[ix(c, R_EDISS, j)] += 0.0 if ev else g * 0.5 * (w0 + w1) * da
-        S[ix(c, R_ENOISE, j)] += 0.0 if ev else xi * da
+        S[ix(c, R_ALPHA + b1, j)] = a1
+        S[ix(c, R_OMEGA + b1, j)] = w1
+        S[ix(c, R_RELAY + b1, j)] = s1
+        S[ix(c, R_SIN + b1, j)] = sin1
+        # a flagged step's energies are booked by the event pass (split at a crossing);
+        # 0.5·x·y is computed as x·(0.5·y): scaling by ½ is exact, so the bits are those
+        # of _records' 0.5·x·y, with one multiplication less
+        hda = 0.5 * (a1 - a0)
+        S[ix(c, R_EIN, j)] += 0.0 if ev else (m0 + m1) * hda
+        S[ix(c, R_EDISS, j)] += 0.0 if ev else S[ix(c, R_GAMMA, j)] * (w0 + w1) * hda
+        S[ix(c, R_ENOISE, j)] += 0.0 if ev else xi * (a1 - a0)
     # a separate integer OR over the flags (inside the loop above, or as an early
     # exit, it would keep the loops from vectorising)
     bits = np.int64(0)
@@ -324,12 +331,15 @@ def _records(
 
 @njit(**_FLAGS)
 def _events(code, n, c, j, S, cross, ticks, nc, nt, acc):
-    """Loop 3 for lane j of chunk c: the records of step n (the same step recomputed)."""
+    """Loop 3 for lane j of chunk c: the records of step n (the same step recomputed
+    from its start, still in the state set of step n)."""
     dt = S[ix(c, R_DT, j)]
     p1 = S[ix(c, R_E1, j)]
-    a0, w0 = S[ix(c, R_A0, j)], S[ix(c, R_W0, j)]
-    s0, sin0 = S[ix(c, R_S0, j)], S[ix(c, R_SIN0, j)]
-    xi = S[ix(c, R_XI, j)]
+    odd = n & 1
+    b0 = odd * SET
+    a0, w0 = S[ix(c, R_ALPHA + b0, j)], S[ix(c, R_OMEGA + b0, j)]
+    s0, sin0 = S[ix(c, R_RELAY + b0, j)], S[ix(c, R_SIN + b0, j)]
+    xi = S[ix(c, R_XI + odd, j)]
     a1, w1, s1, _, m0, m1, wh = step(
         code,
         S[ix(c, R_K, j)],
@@ -396,14 +406,15 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
     p0, p1, p2 = S[ix(0, R_E0, 0)], S[ix(0, R_E1, 0)], S[ix(0, R_E2, 0)]
     q0, q1, q2 = S[ix(0, R_N0, 0)], S[ix(0, R_N1, 0)], S[ix(0, R_N2, 0)]
     q3, q4 = S[ix(0, R_N3, 0)], S[ix(0, R_N4, 0)]
+    b = (step0 & 1) * SET
     a, w, s, sn = (
-        S[ix(0, R_ALPHA, 0)],
-        S[ix(0, R_OMEGA, 0)],
-        S[ix(0, R_RELAY, 0)],
-        S[ix(0, R_SIN, 0)],
+        S[ix(0, R_ALPHA + b, 0)],
+        S[ix(0, R_OMEGA + b, 0)],
+        S[ix(0, R_RELAY + b, 0)],
+        S[ix(0, R_SIN + b, 0)],
     )
     e_in, e_diss, e_noise = S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)]
-    spare = S[ix(0, R_SPARE, 0)]
+    xi_odd = S[ix(0, R_XI1, 0)]
     r0, r1, r2, r3 = RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)]
     done = n_steps
     for i in range(n_steps):
@@ -412,10 +423,11 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
             if (n & 1) == 0:
                 w_r, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
                 w_a, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
-                z0, spare = normal_pair(w_r, w_a)
+                z0, z1 = normal_pair(w_r, w_a)
                 xi = q0 * z0
+                xi_odd = q0 * z1
             else:
-                xi = q0 * spare
+                xi = xi_odd
         elif raw_kind == 2:
             wd, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
             xi = noise_torque(ncode, q0, q1, q2, q3, q4, table, unit(wd))
@@ -461,14 +473,11 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
         if nc[0] >= cap_c or nt[0] >= cap_t:
             done = i + 1
             break
-    S[ix(0, R_ALPHA, 0)], S[ix(0, R_OMEGA, 0)], S[ix(0, R_RELAY, 0)], S[ix(0, R_SIN, 0)] = (
-        a,
-        w,
-        s,
-        sn,
-    )
+    b = ((step0 + done) & 1) * SET
+    S[ix(0, R_ALPHA + b, 0)], S[ix(0, R_OMEGA + b, 0)] = a, w
+    S[ix(0, R_RELAY + b, 0)], S[ix(0, R_SIN + b, 0)] = s, sn
     S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)] = e_in, e_diss, e_noise
-    S[ix(0, R_SPARE, 0)] = spare
+    S[ix(0, R_XI1, 0)] = xi_odd
     RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)] = r0, r1, r2, r3
     return done
 
@@ -486,14 +495,19 @@ def _run(
             return 0
     for i in range(n_steps):
         n = step0 + i
-        even = (n & 1) == 0
         full = False
         for c in range(c_lo, c_hi):
             # the lanes of this chunk: a run-time trip count (a constant WIDTH would be
             # unrolled into scalar code before the loop vectoriser saw it)
             width = widths[c]
-            _noise_pass(ncode, raw_kind, even, c, width, S, RS, table)
-            if _dynamics_pass(code, c, width, S):
+            # the parity as a literal in each branch: constant row offsets in the loops
+            if (n & 1) == 0:
+                _noise_pass(ncode, raw_kind, 0, c, width, S, RS, table)
+                hit = _dynamics_pass(code, c, width, S, 0)
+            else:
+                _noise_pass(ncode, raw_kind, 1, c, width, S, RS, table)
+                hit = _dynamics_pass(code, c, width, S, 1)
+            if hit:
                 for j in range(width):
                     if S[ix(c, R_FLAG, j)] != 0.0:
                         _events(code, n, c, j, S, cross, ticks, nc, nt, acc)
@@ -517,6 +531,7 @@ def integrate_lanes(
     they become; ``table`` has at least one entry). Normals come in pairs: ``step0``
     is the lanes' step count, the same for all of them.
     """
+    prefer_wide_vectors()
     # the relay (code 1, the paper's escapement) gets a loop nest of its own with the
     # code a constant; the other forms share one
     if code == 1:

@@ -36,6 +36,7 @@ PI_HI = 3.141592653589793116  # π = PI_HI + PI_LO to ~1e-32
 PI_LO = 1.2246467991473532e-16
 INV_PI = 1.0 / math.pi
 SQRT2 = math.sqrt(2.0)
+ROUND_MAGIC = 1.5 * 2.0**52  # x + this rounds x (|x| < 2⁵¹) to an integer, held in the low bits
 MANTISSA = np.int64((1 << 52) - 1)
 EXP_ONE = np.int64(1023 << 52)
 
@@ -87,6 +88,37 @@ def fma(typingctx, a, b, c):
             builder.module, ir.FunctionType(d, [d, d, d]), "llvm.fma.f64"
         )
         return builder.call(fn, args)
+
+    return sig, codegen
+
+
+def _host_has_avx512() -> bool:
+    from llvmlite import binding
+
+    try:
+        return bool(binding.get_host_cpu_features().get("avx512f", False))
+    except RuntimeError:  # a host LLVM cannot describe
+        return False
+
+
+@intrinsic
+def prefer_wide_vectors(typingctx):
+    """Let the loop vectoriser use the widest registers in the calling function.
+
+    LLVM's x86 tuning prefers 256-bit vectors even where AVX-512 exists (clang's
+    ``-mprefer-vector-width``); this sets the function's ``prefer-vector-width``
+    attribute to 512 on an AVX-512 host, so a loop over lanes runs 8 doubles per
+    instruction. Only this function's code generation changes (no other numba
+    function in the process, and no result: lanes are independent).
+    """
+    sig = types.none()
+
+    def codegen(context, builder, signature, args):
+        if _host_has_avx512():
+            # llvmlite's attribute set admits only flag attributes; a string
+            # attribute is written into the function header as it stands
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
 
     return sig, codegen
 
@@ -156,7 +188,7 @@ def _sin_reduced(r):
     x2 = x * x
     x4 = x2 * x2
     x8 = x4 * x4
-    a0 = fma(S1, x, S0)
+    a0 = S1 * x  # the series less its leading 1 (added back exactly at the end)
     a1 = fma(S3, x, S2)
     a2 = fma(S5, x, S4)
     a3 = fma(S7, x, S6)
@@ -165,19 +197,24 @@ def _sin_reduced(r):
     b0 = fma(a1, x2, a0)
     b1 = fma(a3, x2, a2)
     b2 = fma(a5, x2, a4)
-    lo = fma(b1, x4, b0)  # 1 − x/6 + … through x^7
-    # sin r = r·(lo + x^8·b2), with the leading 1 kept exact: r + r·((lo − 1) + x^8·b2)
-    return fma(r, fma(b2, x8, lo - 1.0), r)
+    lo = fma(b1, x4, b0)  # −x/6 + … through x^7
+    # sin r = r·(1 + lo + x^8·b2), with the leading 1 exact: r + r·(lo + x^8·b2)
+    return fma(r, fma(b2, x8, lo), r)
 
 
 @njit(**_FLAGS)
 def sin_poly(x):
-    """sin x: x = kπ + r with |r| ≤ π/2 (two-part π), sin x = (−1)^k sin r."""
-    k = math.floor(x * INV_PI + 0.5)
-    kf = float(k)
+    """sin x: x = kπ + r with |r| ≤ π/2 (two-part π), sin x = (−1)^k sin r.
+
+    k = x/π rounded to the nearest integer by adding 1.5·2⁵² (the sum's last bits
+    are k; valid for |x| < 2⁵¹π): two operations where floor and two conversions
+    would take five, and sin α is on the step-to-step dependency chain.
+    """
+    t = fma(x, INV_PI, ROUND_MAGIC)
+    kf = t - ROUND_MAGIC
     r = fma(-kf, PI_LO, fma(-kf, PI_HI, x))
     s = _sin_reduced(r)
-    return -s if (k & 1) else s
+    return -s if (bits_of(t) & 1) else s
 
 
 @njit(**_FLAGS)
