@@ -62,9 +62,9 @@ def fig5(
     )
 
 
-def _kernel_only(clock, m: int, steps: int) -> float:
-    """Wall seconds of the lane kernel alone for m copies of ``clock`` (own streams)."""
-
+def _kernel_only(clock, m: int, steps: int, repeats: int = 3) -> float:
+    """Wall seconds of the lane kernel alone for m copies of ``clock`` (own streams):
+    the best of ``repeats`` runs of ``steps`` steps, one after the other."""
     from horolab.engine import kernel as K
     from horolab.engine import lanes as L
     from horolab.engine.ensemble import lane_layout, pack_lanes
@@ -86,11 +86,14 @@ def _kernel_only(clock, m: int, steps: int) -> float:
     active = np.ones(groups, dtype=np.bool_)
     args = (bounds, active, 1, kn.code, kn.raw, widths, done)
     L.integrate_groups(*args, 16, S, RS, table, cross, ticks, nc, nt)
-    nc[:] = 0
-    nt[:] = 0
-    t0 = time.perf_counter()
-    L.integrate_groups(*args, steps, S, RS, table, cross, ticks, nc, nt)
-    return time.perf_counter() - t0
+    best = math.inf
+    for _ in range(repeats):  # the best of a few: this machine's speed wanders by ±10 %
+        nc[:] = 0
+        nt[:] = 0
+        t0 = time.perf_counter()
+        L.integrate_groups(*args, steps, S, RS, table, cross, ticks, nc, nt)
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def ensemble_section() -> dict:

@@ -16,7 +16,13 @@ from numba import njit
 from scipy import stats
 
 from horolab.engine.rng import fill_raw, next_word, normal_pair, seed_state
-from horolab.engine.vecmath import exp_neg, log_pos, sin_poly, sincos_quarter
+from horolab.engine.vecmath import (
+    exp_neg,
+    log_pos,
+    prefer_wide_vectors,
+    sin_poly,
+    sincos_quarter,
+)
 
 MASK = (1 << 64) - 1
 
@@ -204,3 +210,36 @@ def test_stream_in_blocks_equals_one_draw():
         fill_raw(state, kind, out)
         parts.append(out)
     np.testing.assert_array_equal(np.concatenate(parts), whole)
+
+
+def _scaled(wide):
+    """A loop over lanes, with or without the wide-vector attribute (not cached)."""
+
+    @njit(error_model="numpy")
+    def scale(x, y):
+        if wide:
+            prefer_wide_vectors()
+        for i in range(x.shape[0]):
+            y[i] = 3.0 * x[i] + 1.0
+
+    x = np.arange(64.0)
+    y = np.empty_like(x)
+    scale(x, y)
+    np.testing.assert_array_equal(y, 3.0 * x + 1.0)
+    (ir,) = scale.inspect_llvm().values()
+    (asm,) = scale.inspect_asm().values()
+    return ir, asm
+
+
+def test_wide_vectors_only_where_the_host_has_avx512():
+    """The attribute reaches the function, and it is what puts the loop in 512-bit
+    registers: without it LLVM's x86 tuning stops at 256 bits."""
+    from llvmlite import binding
+
+    avx512 = bool(binding.get_host_cpu_features().get("avx512f", False))
+    ir, asm = _scaled(True)
+    assert ('"prefer-vector-width"="512"' in ir) == avx512
+    assert ("zmm" in asm) == avx512
+    ir, asm = _scaled(False)
+    assert "prefer-vector-width" not in ir
+    assert "zmm" not in asm

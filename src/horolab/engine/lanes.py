@@ -5,17 +5,22 @@ the group is two loops over its lanes, each straight-line code that LLVM turns
 into vector instructions, and a rare third:
 
 1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
-   raw number — on even steps a Box–Muller pair, the second kept for the odd step —
-   which the noise model turns into the torque ξ;
+   raw number, which the noise model turns into the torque ξ; normals come as
+   Box–Muller pairs, both drawn on the even step (the odd step has nothing to draw);
 2. **dynamics**: the velocity-Verlet step of :mod:`horolab.engine.kernel` (the same
    scheme; :func:`horolab.engine.vecmath.sin_poly` for sin α, explicit fused
    multiply-adds, 1/(1 + cΔt/2) as a factor, selects for the escapement), the energy
    accumulators, and an *event flag*: a zero crossing, a turning point or an
-   escapement switch happened in this step;
+   escapement switch may have happened in this step;
 3. **events**, only for flagged lanes (a few steps per period): the step is
-   recomputed from the saved start state by the same function — so bit for bit the
-   same — and the crossing, tick and turning-point records are written exactly as
-   the scalar kernel writes them.
+   recomputed from its start state by the same function — so bit for bit the same —
+   and the crossing, tick and turning-point records are written exactly as the
+   scalar kernel writes them.
+
+The state is double-buffered: a step reads one set of rows and writes the other
+(``SET``), so the start of a flagged step is still in memory for the event pass, and
+nothing is copied. The step's parity picks the set; it is a literal at each of the
+two calls of the passes, so every row offset in the vector loops stays a constant.
 
 A single clock runs a scalar loop (:func:`_run_one`) over the same functions in the
 same order, with its state in registers.
@@ -32,7 +37,9 @@ likewise holds the generator words). The row offsets are compile-time constants,
 the compiler proves that rows do not overlap and vectorises without runtime alias
 checks; the indices are unsigned (no negative-index wraparound), and the trip count
 is a run-time value (a constant one would be unrolled into scalar code before the
-loop vectoriser saw it). Records go to ``cross[lane, cap, C_COLS]`` and
+loop vectoriser saw it). :func:`horolab.engine.vecmath.prefer_wide_vectors` lets
+LLVM use 512-bit registers (8 lanes per instruction) on AVX-512 hosts, where its
+x86 tuning would otherwise stop at 256. Records go to ``cross[lane, cap, C_COLS]`` and
 ``ticks[lane, cap_t, 2]`` with counts ``nc``, ``nt`` (lane = chunk·WIDTH + j).
 """
 
