@@ -15,6 +15,8 @@ from horolab import (
     WhiteNoise,
     simulate,
 )
+from horolab.engine import lanes as L
+from horolab.engine.ensemble import VECTOR, lane_layout
 from horolab.errors import HorolabError
 from horolab.simulate import simulate_ensemble
 
@@ -83,3 +85,28 @@ def test_vector_lanes_equal_single_runs(noise):
     together = simulate_ensemble(clocks, periods=8, seeds=seeds)
     for i in (0, 7, 19, 20, 33, 39):
         _same(together[i], simulate(clocks[i], periods=8, seed=seeds[i]))
+
+
+@pytest.mark.parametrize(
+    "n, groups", [(1, 1), (5, 2), (8, 2), (13, 2), (39, 2), (63, 1), (64, 2), (100, 2), (257, 4)]
+)
+def test_lane_layout_fills_whole_vectors(n, groups):
+    """Every chunk but the last holds whole vectors; no chunk is empty or over WIDTH;
+    every clock has a lane of its own inside its chunk; enough chunks for the threads."""
+    widths, lanes = lane_layout(n, groups)
+    assert widths.sum() == n
+    assert np.all((widths >= 1) & (widths <= L.WIDTH))
+    assert np.all(widths[:-1] % VECTOR == 0)
+    assert len(set(lanes.tolist())) == n
+    assert np.all(lanes % L.WIDTH < widths[lanes // L.WIDTH])
+    assert len(widths) >= min(groups, n // VECTOR)
+
+
+def test_ensemble_padded_to_whole_vectors_equals_single_runs():
+    """13 clocks run as two whole vectors and three copies of the last clock: the real
+    clocks' results are their single runs."""
+    clocks = [_clock(q=300.0 + 25.0 * i, torque=0.004 + 0.0003 * i, dt=2e-4) for i in range(13)]
+    seeds = np.random.SeedSequence(5).spawn(13)
+    together = simulate_ensemble(clocks, periods=6, seeds=seeds)
+    for i in (0, 6, 12):
+        _same(together[i], simulate(clocks[i], periods=6, seed=seeds[i]))

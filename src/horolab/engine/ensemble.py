@@ -209,16 +209,40 @@ def _groups(n: int) -> int:
     return max(1, min(n, numba.get_num_threads()))
 
 
+#: lanes per vector instruction at the widest (AVX-512, doubles)
+VECTOR = 8
+
+
 def lane_layout(n_clocks: int, groups: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Chunk widths and each clock's lane: the clocks spread evenly over enough chunks
-    for ``groups`` threads (at most WIDTH lanes each)."""
-    n_chunks = max(-(-n_clocks // L.WIDTH), min(groups, n_clocks))
+    """Chunk widths and each clock's lane: the clocks spread over enough chunks for
+    ``groups`` threads (at most WIDTH lanes each), in whole vectors of VECTOR lanes as
+    evenly as they go; the last chunk takes the ``n_clocks % VECTOR`` left over.
+
+    A lane outside a whole vector runs as scalar code, at the cost of about ten vector
+    lanes: the driver pads its ensembles to whole vectors (:func:`_run_lanes`).
+    """
+    vectors, rest = divmod(n_clocks, VECTOR)
+    n_chunks = max(-(-n_clocks // L.WIDTH), min(groups, max(vectors, 1)))
     widths = np.array(
-        [n_clocks // n_chunks + (c < n_clocks % n_chunks) for c in range(n_chunks)],
+        [VECTOR * (vectors // n_chunks + (c < vectors % n_chunks)) for c in range(n_chunks)],
         dtype=np.int64,
     )
+    widths[-1] += rest
     lanes = np.concatenate([c * L.WIDTH + np.arange(wc) for c, wc in enumerate(widths)])
     return widths, lanes.astype(np.int64)
+
+
+def _aligned_zeros(n: int, dtype, align: int = 64) -> np.ndarray:
+    """n zeros starting on an ``align``-byte boundary (a cache line).
+
+    Chunks are whole cache lines long, so with the array aligned no line holds the
+    numbers of two chunks: threads that step neighbouring chunks never write to one
+    line (false sharing, which costs a third of the speed of two threads here).
+    """
+    size = np.dtype(dtype).itemsize
+    buf = np.zeros(n + align // size, dtype=dtype)
+    skip = (-buf.ctypes.data % align) // size
+    return buf[skip : skip + n]
 
 
 def pack_lanes(
@@ -233,8 +257,8 @@ def pack_lanes(
     if lanes is None:
         lanes = np.arange(len(clocks))
     n_chunks = int(lanes.max()) // w + 1
-    S = np.zeros(n_chunks * L.ROWS * w)
-    RS = np.zeros(n_chunks * 4 * w, dtype=np.uint64)
+    S = _aligned_zeros(n_chunks * L.ROWS * w, np.float64)
+    RS = _aligned_zeros(n_chunks * 4 * w, np.uint64)
     V = S.reshape(n_chunks, L.ROWS, w)
     VR = RS.reshape(n_chunks, 4, w)
     table = np.zeros(1)
@@ -264,11 +288,20 @@ def _run_lanes(
     m = len(clocks)
     w = L.WIDTH
     a0, max_steps = _limits(clocks, need)
-    groups = _groups(m)
-    widths, lane = lane_layout(m, groups)
+    # pad to whole vectors with copies of the last clock (a lane in scalar code costs
+    # as much as ten in a vector); the copies' records are never read
+    pad = (-m) % VECTOR if m > 1 else 0
+    groups = _groups(m + pad)
+    widths, lane = lane_layout(m + pad, groups)
     n_chunks = len(widths)
     groups = min(groups, n_chunks)
-    S, RS, table = pack_lanes(clocks, a0, streams, lane)
+    S, RS, table = pack_lanes(
+        clocks + clocks[-1:] * pad,
+        a0 + a0[-1:] * pad,
+        streams + [streams[-1].copy() for _ in range(pad)],
+        lane,
+    )
+    lane = lane[:m]
     code = int(clocks[0].escapement.kernel_params()[0])
     kn0 = clocks[0].noise.kernel_noise(clocks[0].integration.dt_s)
     bounds = np.array([g * n_chunks // groups for g in range(groups + 1)], dtype=np.int64)
