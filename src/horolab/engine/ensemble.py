@@ -198,6 +198,23 @@ def _limits(clocks: list[Clock], need: np.ndarray) -> tuple[list[float], np.ndar
     return a0, max_steps
 
 
+def _period_steps(clocks: list[Clock], a0: list[float]) -> np.ndarray:
+    """Each clock's free period at its start amplitude, in steps (an estimate)."""
+    return np.array(
+        [
+            cl.pendulum.free_period_s(min(max(a, 1e-6), 3.0)) / cl.integration.dt_s
+            for cl, a in zip(clocks, a0, strict=True)
+        ]
+    )
+
+
+def _steps_left(crossings_left: np.ndarray, period_steps: np.ndarray) -> np.ndarray:
+    """About the steps that many crossings still take, and a margin (at least 1024, even):
+    the last call of a run asks for no more, so no steps are taken for nothing."""
+    left = np.maximum(crossings_left * period_steps * 1.02 + 256, 1024).astype(np.int64)
+    return left + left % 2
+
+
 def _buffer_rows(clocks: list[Clock], block_steps: int) -> int:
     """Crossing-buffer rows for a block: 4× the periods it can hold, and a margin."""
     dt = max(cl.integration.dt_s for cl in clocks)
@@ -318,19 +335,14 @@ def _run_lanes(
     tick_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
     n_cross = np.zeros(m, dtype=np.int64)
     active = np.ones(m, dtype=np.bool_)
-    period_steps = np.array(
-        [
-            cl.pendulum.free_period_s(min(max(a, 1e-6), 3.0)) / cl.integration.dt_s
-            for cl, a in zip(clocks, a0, strict=True)
-        ]
-    )
+    period_steps = _period_steps(clocks, a0)
     while active.any():
         g_active = np.zeros(groups, dtype=np.bool_)
         g_active[group_of[active]] = True
         # near the end, ask for about the steps the slowest clock still needs (the lanes
         # of a group all step together: steps past a clock's last crossing are wasted)
-        left = (need - n_cross)[active] * period_steps[active] * 1.02 + 256
-        n_steps = int(min(block_steps, max(left.max(), 1024)))
+        left = _steps_left(need - n_cross, period_steps)[active]
+        n_steps = int(min(block_steps, left.max()))
         args = (code, kn0.code, kn0.raw, widths)
         tail = (S, RS, table, cross, ticks, nc, nt)
         if groups == 1:
@@ -423,10 +435,14 @@ def _run_events(
     tick_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
     n_cross = np.zeros(m, dtype=np.int64)
     active = np.ones(m, dtype=np.bool_)
+    period_steps = _period_steps(clocks, a0)
     while active.any():
         n_raw = np.zeros(m, dtype=np.int64)
+        left = _steps_left(need - n_cross, period_steps)
         for i in np.flatnonzero(active):
-            n_raw[i] = min(block_steps, int(max_steps[i] - ist[i, K.STEP]))
+            # about the steps still needed: noise drawn and steps integrated past the
+            # last needed crossing are wasted (results do not depend on block sizes)
+            n_raw[i] = min(block_steps, int(left[i]), int(max_steps[i] - ist[i, K.STEP]))
             draw_raw(streams[i], kns[i], int(n_raw[i]), out=raw[i])
         offset = np.zeros(m, dtype=np.int64)
         while True:

@@ -212,24 +212,35 @@ def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
                 S[ix(c, R_XI, j)] = q0 * z0
                 S[ix(c, R_XI1, j)] = q0 * z1
     elif raw_kind == 2:
-        for j in range(width):
-            w, s0, s1, s2, s3 = next_word(
-                RS[wx(c, 0, j)], RS[wx(c, 1, j)], RS[wx(c, 2, j)], RS[wx(c, 3, j)]
-            )
-            RS[wx(c, 0, j)] = s0
-            RS[wx(c, 1, j)] = s1
-            RS[wx(c, 2, j)] = s2
-            RS[wx(c, 3, j)] = s3
-            S[ix(c, R_XI + odd, j)] = noise_torque(
-                ncode,
-                S[ix(c, R_N0, j)],
-                S[ix(c, R_N1, j)],
-                S[ix(c, R_N2, j)],
-                S[ix(c, R_N3, j)],
-                S[ix(c, R_N4, j)],
-                table,
-                unit(w),
-            )
+        # the noise code as a literal in each loop: a branch on it inside the loop
+        # would keep the loop from vectorising
+        if ncode == 2:
+            _uniform_pass(2, odd, c, width, S, RS, table)
+        else:
+            _uniform_pass(3, odd, c, width, S, RS, table)
+
+
+@njit(**_INLINE)
+def _uniform_pass(ncode, odd, c, width, S, RS, table):
+    """The noise pass for noise made from uniforms (Maxwell–Boltzmann, gas table)."""
+    for j in range(width):
+        w, s0, s1, s2, s3 = next_word(
+            RS[wx(c, 0, j)], RS[wx(c, 1, j)], RS[wx(c, 2, j)], RS[wx(c, 3, j)]
+        )
+        RS[wx(c, 0, j)] = s0
+        RS[wx(c, 1, j)] = s1
+        RS[wx(c, 2, j)] = s2
+        RS[wx(c, 3, j)] = s3
+        S[ix(c, R_XI + odd, j)] = noise_torque(
+            ncode,
+            S[ix(c, R_N0, j)],
+            S[ix(c, R_N1, j)],
+            S[ix(c, R_N2, j)],
+            S[ix(c, R_N3, j)],
+            S[ix(c, R_N4, j)],
+            table,
+            unit(w),
+        )
 
 
 @njit(**_INLINE)
