@@ -190,6 +190,20 @@ def wx(c, word, j):
 
 
 @njit(**_INLINE)
+def _state(RS, c, j):
+    """The four generator words of lane j of chunk c."""
+    return RS[wx(c, 0, j)], RS[wx(c, 1, j)], RS[wx(c, 2, j)], RS[wx(c, 3, j)]
+
+
+@njit(**_INLINE)
+def _set_state(RS, c, j, s0, s1, s2, s3):
+    RS[wx(c, 0, j)] = s0
+    RS[wx(c, 1, j)] = s1
+    RS[wx(c, 2, j)] = s2
+    RS[wx(c, 3, j)] = s3
+
+
+@njit(**_INLINE)
 def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
     """Loop 1 over chunk c: ξ of every lane for this step, into row R_XI + odd.
 
@@ -199,14 +213,10 @@ def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
     if raw_kind == 1:
         if odd == 0:
             for j in range(width):
-                w_r, s0, s1, s2, s3 = next_word(
-                    RS[wx(c, 0, j)], RS[wx(c, 1, j)], RS[wx(c, 2, j)], RS[wx(c, 3, j)]
-                )
+                s0, s1, s2, s3 = _state(RS, c, j)
+                w_r, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
                 w_a, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
-                RS[wx(c, 0, j)] = s0
-                RS[wx(c, 1, j)] = s1
-                RS[wx(c, 2, j)] = s2
-                RS[wx(c, 3, j)] = s3
+                _set_state(RS, c, j, s0, s1, s2, s3)
                 z0, z1 = normal_pair(w_r, w_a)
                 q0 = S[ix(c, R_N0, j)]
                 S[ix(c, R_XI, j)] = q0 * z0
@@ -224,13 +234,9 @@ def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
 def _uniform_pass(ncode, odd, c, width, S, RS, table):
     """The noise pass for noise made from uniforms (Maxwell–Boltzmann, gas table)."""
     for j in range(width):
-        w, s0, s1, s2, s3 = next_word(
-            RS[wx(c, 0, j)], RS[wx(c, 1, j)], RS[wx(c, 2, j)], RS[wx(c, 3, j)]
-        )
-        RS[wx(c, 0, j)] = s0
-        RS[wx(c, 1, j)] = s1
-        RS[wx(c, 2, j)] = s2
-        RS[wx(c, 3, j)] = s3
+        s0, s1, s2, s3 = _state(RS, c, j)
+        w, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
+        _set_state(RS, c, j, s0, s1, s2, s3)
         S[ix(c, R_XI + odd, j)] = noise_torque(
             ncode,
             S[ix(c, R_N0, j)],
