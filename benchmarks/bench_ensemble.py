@@ -103,10 +103,13 @@ def ensemble_section() -> dict:
     t0 = time.perf_counter()
     naive_loop(10, k, c, inv_i, 2e-5, 0.002, 0.05, 1e-3, 0.17, 0.0)
     jit_naive = time.perf_counter() - t0
-    n = 10_000_000
-    t0 = time.perf_counter()
-    naive_loop(n, k, c, inv_i, 2e-5, 0.002, 0.05, 1e-3, 0.17, 0.0)
-    ns_naive = (time.perf_counter() - t0) / n * 1e9
+    n = 5_000_000
+    best = math.inf
+    for _ in range(3):  # the best of three, as for the kernel
+        t0 = time.perf_counter()
+        naive_loop(n, k, c, inv_i, 2e-5, 0.002, 0.05, 1e-3, 0.17, 0.0)
+        best = min(best, time.perf_counter() - t0)
+    ns_naive = best / n * 1e9
 
     t0 = time.perf_counter()
     simulate_ensemble([fig5(transient=0)] * 2, periods=2, seeds=[0, 1])
