@@ -136,6 +136,32 @@ def test_steady_amplitude_small_amplitude_formula():
     assert abs(amp / clock.predicted_amplitude_rad() - 1) < tol
 
 
+@pytest.mark.parametrize("amplitude", [1e-4, 0.05, 0.19, 0.21, 1.0, 2.5, 3.1])
+def test_dissipation_per_cycle_is_the_quadrature_of_the_orbit(amplitude):
+    """The closed form 16γω0(E − (1 − m)K) (series below m = 0.01) against the integral
+    γ∮α'dα done numerically in the angle φ of α = A sin φ on the exact orbit, with
+    cos α − cos A = 2 sin((A − α)/2) sin((A + α)/2) (no cancellation at small A)."""
+    from scipy.integrate import quad
+
+    p = Pendulum(quality_factor=700.0)
+
+    def speed(phi: float) -> float:
+        al = amplitude * math.sin(phi)
+        gap = 2.0 * math.sin(0.5 * (amplitude - al)) * math.sin(0.5 * (amplitude + al))
+        return p.omega0 * math.sqrt(2.0 * max(gap, 0.0)) * amplitude * math.cos(phi)
+
+    val, err = quad(speed, -0.5 * math.pi, 0.5 * math.pi, epsabs=0, epsrel=1e-13, limit=200)
+    assert p.dissipation_per_cycle_J(amplitude) == pytest.approx(
+        2.0 * p.damping_Nms * val, rel=1e-12
+    )
+    # the harmonic limit π I ω0² A² / Q, with its first correction (1 − 5A²/96)
+    if amplitude < 0.1:
+        harmonic = math.pi * p.inertia * p.omega0**2 * amplitude**2 / p.quality_factor
+        assert p.dissipation_per_cycle_J(amplitude) == pytest.approx(
+            harmonic * (1 - 5 * amplitude**2 / 96), rel=amplitude**4
+        )
+
+
 def test_steady_amplitude_large_amplitude_energy_balance():
     clock, r = _steady(GrasshopperEscapement(0.01, 0.3), q=300.0, dt=1e-4, transient=300)
     # energy balance of the undamped orbit; corrections are O(1/Q) in the orbit shape

@@ -17,6 +17,33 @@ def agm(a: float, b: float) -> float:
     return a
 
 
+# (E(m) − (1 − m) K(m)) / (π m / 4) = Σ r_n mⁿ, from the series of K and E: for small
+# m the closed form loses digits to cancellation (both terms are ≈ π/2)
+_ACTION_SERIES = (
+    1.0,
+    1 / 8,
+    3 / 64,
+    25 / 1024,
+    245 / 16384,
+    1323 / 131072,
+    0.007269859313964844,
+    0.005484849214553833,
+    0.004285038448870182,
+    0.0034399336436763406,
+    0.0028223091940162703,
+)
+
+
+def _action_ratio(m: float, m1: float) -> float:
+    """(E(m) − m1 K(m)) / (π m / 4), m1 = 1 − m given apart (K diverges at m = 1, where
+    m1 K → 0): 1 at m → 0, the harmonic oscillator."""
+    if m < 0.01:  # the series, to m^10 (< 3e-23)
+        return math.fsum(r * m**n for n, r in enumerate(_ACTION_SERIES))
+    from scipy.special import ellipe, ellipkm1
+
+    return float((ellipe(m) - m1 * ellipkm1(m1)) / (0.25 * math.pi * m))
+
+
 @dataclass(frozen=True)
 class Pendulum:
     """A damped pendulum, ``I α'' = −m g L sin α − γ α' + …`` (Eq. 1 of the paper).
@@ -84,19 +111,11 @@ class Pendulum:
     def dissipation_per_cycle_J(self, amplitude_rad: float) -> float:
         """Energy lost to damping in one undamped cycle of amplitude A, J.
 
-        γ ∮ α' dα = 2 γ ∫_{−A}^{A} √(2 ω0² (cos α − cos A)) dα; → π I ω0² A² / Q for small A.
+        γ ∮ α' dα = 2 γ ω0 ∫_{−A}^{A} √(2 (cos α − cos A)) dα = 16 γ ω0 (E(m) − (1 − m) K(m))
+        with m = sin²(A/2) (complete elliptic integrals); → π I ω0² A² / Q for small A.
         """
-        from scipy.integrate import quad
-
         if amplitude_rad <= 0:
             return 0.0
-        w2 = self.omega0**2
-        a = amplitude_rad
-
-        # substitution α = A sin φ removes the square-root singularity at ±A
-        def integrand(phi: float) -> float:
-            al = a * math.sin(phi)
-            return math.sqrt(max(2.0 * w2 * (math.cos(al) - math.cos(a)), 0.0)) * a * math.cos(phi)
-
-        val, _ = quad(integrand, -0.5 * math.pi, 0.5 * math.pi, epsabs=0, epsrel=1e-12, limit=200)
-        return 2.0 * self.damping_Nms * val
+        m = math.sin(0.5 * amplitude_rad) ** 2
+        m1 = math.cos(0.5 * amplitude_rad) ** 2
+        return 4.0 * math.pi * self.damping_Nms * self.omega0 * m * _action_ratio(m, m1)
