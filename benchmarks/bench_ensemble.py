@@ -28,6 +28,7 @@ from horolab import (
     WhiteNoise,
     simulate,
 )
+from horolab.model.clock import steady_amplitude_rad
 from horolab.simulate import simulate_ensemble
 
 
@@ -160,9 +161,14 @@ def ensemble_section() -> dict:
         clocks = [
             fig5(torque=0.001 + 0.009 * i / (m - 1), transient=0, start="steady") for i in range(m)
         ]
-        t0 = time.perf_counter()
-        res = simulate_ensemble(clocks, periods=periods, seeds=np.random.SeedSequence(1).spawn(m))
-        wall = time.perf_counter() - t0
+        wall = math.inf
+        for _ in range(3):  # the best of three; each with its set-up (amplitudes uncached)
+            steady_amplitude_rad.cache_clear()
+            t0 = time.perf_counter()
+            res = simulate_ensemble(
+                clocks, periods=periods, seeds=np.random.SeedSequence(1).spawn(m)
+            )
+            wall = min(wall, time.perf_counter() - t0)
         steps = sum(x.raw.steps for x in res)
         rows.append(
             row(f"simulate_ensemble(), torques 0.1–1 Ncm, {periods} periods", m, wall / steps * 1e9)
