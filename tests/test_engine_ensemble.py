@@ -16,7 +16,7 @@ from horolab import (
     simulate,
 )
 from horolab.engine import lanes as L
-from horolab.engine.ensemble import VECTOR, lane_layout
+from horolab.engine.ensemble import lane_layout
 from horolab.errors import HorolabError
 from horolab.simulate import simulate_ensemble
 
@@ -96,10 +96,10 @@ def test_lane_layout_fills_whole_vectors(n, groups):
     widths, lanes = lane_layout(n, groups)
     assert widths.sum() == n
     assert np.all((widths >= 1) & (widths <= L.WIDTH))
-    assert np.all(widths[:-1] % VECTOR == 0)
+    assert np.all(widths[:-1] % L.VECTOR == 0)
     assert len(set(lanes.tolist())) == n
     assert np.all(lanes % L.WIDTH < widths[lanes // L.WIDTH])
-    assert len(widths) >= min(groups, n // VECTOR)
+    assert len(widths) >= min(groups, n // L.VECTOR)
 
 
 def test_ensemble_padded_to_whole_vectors_equals_single_runs():

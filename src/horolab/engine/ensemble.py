@@ -226,10 +226,6 @@ def _groups(n: int) -> int:
     return max(1, min(n, numba.get_num_threads()))
 
 
-#: lanes per vector instruction at the widest (AVX-512, doubles)
-VECTOR = 8
-
-
 def lane_layout(n_clocks: int, groups: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Chunk widths and each clock's lane: the clocks spread over enough chunks for
     ``groups`` threads (at most WIDTH lanes each), in whole vectors of VECTOR lanes as
@@ -238,10 +234,10 @@ def lane_layout(n_clocks: int, groups: int = 1) -> tuple[np.ndarray, np.ndarray]
     A lane outside a whole vector runs as scalar code, at the cost of about ten vector
     lanes: the driver pads its ensembles to whole vectors (:func:`_run_lanes`).
     """
-    vectors, rest = divmod(n_clocks, VECTOR)
+    vectors, rest = divmod(n_clocks, L.VECTOR)
     n_chunks = max(-(-n_clocks // L.WIDTH), min(groups, max(vectors, 1)))
     widths = np.array(
-        [VECTOR * (vectors // n_chunks + (c < vectors % n_chunks)) for c in range(n_chunks)],
+        [L.VECTOR * (vectors // n_chunks + (c < vectors % n_chunks)) for c in range(n_chunks)],
         dtype=np.int64,
     )
     widths[-1] += rest
@@ -307,7 +303,7 @@ def _run_lanes(
     a0, max_steps = _limits(clocks, need)
     # pad to whole vectors with copies of the last clock (a lane in scalar code costs
     # as much as ten in a vector); the copies' records are never read
-    pad = (-m) % VECTOR if m > 1 else 0
+    pad = (-m) % L.VECTOR if m > 1 else 0
     groups = _groups(m + pad)
     widths, lane = lane_layout(m + pad, groups)
     n_chunks = len(widths)

@@ -52,7 +52,9 @@ from . import kernel as K
 from .rng import next_word, normal_pair, unit
 from .vecmath import bits_of, exp_neg, fma, prefer_wide_vectors, sin_poly
 
-#: lanes per chunk (a multiple of the widest SIMD register, 8 doubles)
+#: lanes per vector instruction at the widest (AVX-512, doubles)
+VECTOR = 8
+#: lanes per chunk (a multiple of VECTOR)
 WIDTH = 32
 # rows of S: state, per-step scratch, event flag, parameters
 (
@@ -92,24 +94,9 @@ ROWS = 30
 #: ``(n & 1)·SET`` and writes the other, so the start of a flagged step is still there
 #: for the event pass; ξ of an even step is in R_XI, of an odd one in R_XI1
 SET = 4
-#: the rows of the state the driver sets, and of the parameters, in order
+#: the rows of the state the driver sets, and of the parameters (the last rows), in order
 STATE_ROWS = (R_ALPHA, R_OMEGA, R_RELAY, R_SIN, R_EIN, R_EDISS, R_ENOISE, R_AMAX, R_AMIN)
-PARAM_ROWS = (
-    R_K,
-    R_C,
-    R_INVI,
-    R_DAMP,
-    R_GAMMA,
-    R_DT,
-    R_E0,
-    R_E1,
-    R_E2,
-    R_N0,
-    R_N1,
-    R_N2,
-    R_N3,
-    R_N4,
-)
+PARAM_ROWS = tuple(range(R_K, ROWS))
 
 _FLAGS = {"cache": True, "nogil": True, "error_model": "numpy"}
 _INLINE = dict(_FLAGS, inline="always")
@@ -250,34 +237,43 @@ def _uniform_pass(ncode, odd, c, width, S, RS, table):
 
 
 @njit(**_INLINE)
+def _lane_step(code, c, j, S, odd):
+    """Lane j of chunk c stepped from its start in state set ``odd``: the start
+    (α0, ω0, relay, ξ) and :func:`step`'s results (α1, ω1, relay, sin α1, M_E at both
+    ends, ω½). The vector pass and the event pass both call it, so a flagged step is
+    recomputed with the very same loads and arithmetic."""
+    b0 = odd * SET
+    a0 = S[ix(c, R_ALPHA + b0, j)]
+    w0 = S[ix(c, R_OMEGA + b0, j)]
+    s0 = S[ix(c, R_RELAY + b0, j)]
+    xi = S[ix(c, R_XI + odd, j)]
+    a1, w1, s1, sin1, m0, m1, wh = step(
+        code,
+        S[ix(c, R_K, j)],
+        S[ix(c, R_C, j)],
+        S[ix(c, R_INVI, j)],
+        S[ix(c, R_DAMP, j)],
+        S[ix(c, R_DT, j)],
+        S[ix(c, R_E0, j)],
+        S[ix(c, R_E1, j)],
+        S[ix(c, R_E2, j)],
+        xi,
+        a0,
+        w0,
+        s0,
+        S[ix(c, R_SIN + b0, j)],
+    )
+    return a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, wh
+
+
+@njit(**_INLINE)
 def _dynamics_pass(code, c, width, S, odd):
     """Loop 2 over chunk c: the step of every lane, from state set ``odd`` to the other
     (``odd`` is a literal 0 or 1 at each call, so every row offset is a constant);
     returns whether any lane has an event."""
-    b0 = odd * SET
-    b1 = SET - b0
+    b1 = SET - odd * SET
     for j in range(width):
-        a0 = S[ix(c, R_ALPHA + b0, j)]
-        w0 = S[ix(c, R_OMEGA + b0, j)]
-        s0 = S[ix(c, R_RELAY + b0, j)]
-        sin0 = S[ix(c, R_SIN + b0, j)]
-        xi = S[ix(c, R_XI + odd, j)]
-        a1, w1, s1, sin1, m0, m1, _ = step(
-            code,
-            S[ix(c, R_K, j)],
-            S[ix(c, R_C, j)],
-            S[ix(c, R_INVI, j)],
-            S[ix(c, R_DAMP, j)],
-            S[ix(c, R_DT, j)],
-            S[ix(c, R_E0, j)],
-            S[ix(c, R_E1, j)],
-            S[ix(c, R_E2, j)],
-            xi,
-            a0,
-            w0,
-            s0,
-            sin0,
-        )
+        a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, _ = _lane_step(code, c, j, S, odd)
         ev = has_event(code, a0, a1, w0, w1, s0, s1, m0, m1)
         S[ix(c, R_FLAG, j)] = 1.0 if ev else 0.0
         S[ix(c, R_ALPHA + b1, j)] = a1
@@ -357,29 +353,7 @@ def _records(
 def _events(code, n, c, j, S, cross, ticks, nc, nt, acc):
     """Loop 3 for lane j of chunk c: the records of step n (the same step recomputed
     from its start, still in the state set of step n)."""
-    dt = S[ix(c, R_DT, j)]
-    p1 = S[ix(c, R_E1, j)]
-    odd = n & 1
-    b0 = odd * SET
-    a0, w0 = S[ix(c, R_ALPHA + b0, j)], S[ix(c, R_OMEGA + b0, j)]
-    s0, sin0 = S[ix(c, R_RELAY + b0, j)], S[ix(c, R_SIN + b0, j)]
-    xi = S[ix(c, R_XI + odd, j)]
-    a1, w1, s1, _, m0, m1, wh = step(
-        code,
-        S[ix(c, R_K, j)],
-        S[ix(c, R_C, j)],
-        S[ix(c, R_INVI, j)],
-        S[ix(c, R_DAMP, j)],
-        dt,
-        S[ix(c, R_E0, j)],
-        p1,
-        S[ix(c, R_E2, j)],
-        xi,
-        a0,
-        w0,
-        s0,
-        sin0,
-    )
+    a0, w0, s0, xi, a1, w1, s1, _, m0, m1, wh = _lane_step(code, c, j, S, n & 1)
     acc[0] = S[ix(c, R_EIN, j)]
     acc[1] = S[ix(c, R_EDISS, j)]
     acc[2] = S[ix(c, R_ENOISE, j)]
@@ -390,8 +364,8 @@ def _events(code, n, c, j, S, cross, ticks, nc, nt, acc):
         code,
         n,
         lane,
-        dt,
-        p1,
+        S[ix(c, R_DT, j)],
+        S[ix(c, R_E1, j)],
         S[ix(c, R_GAMMA, j)],
         xi,
         a0,
