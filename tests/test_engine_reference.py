@@ -212,9 +212,12 @@ def test_literal_mb_noise_mean_matches_closed_form():
 @pytest.mark.parametrize(
     "esc", [e for cases in ESCAPEMENT_CASES.values() for e in cases], ids=lambda e: repr(e)
 )
-def test_vector_lanes_equal_reference(esc):
+@pytest.mark.parametrize("alpha0", [0.3, 1.4])
+def test_vector_lanes_equal_reference(esc, alpha0):
     """Lanes that run in vector registers (37 clocks: a full chunk and a partial one,
-    each on its own stream), each against the reference on its own noise."""
+    each on its own stream), each against the reference on its own noise. From 1.4 rad
+    the swings leave |α| ≤ 1, where the vector pass's small-angle sine does not hold
+    and the event pass redoes the steps."""
     clock = Clock(
         Pendulum(length_m=0.25, quality_factor=50.0),
         esc,
@@ -222,16 +225,18 @@ def test_vector_lanes_equal_reference(esc):
         Integration(dt_s=1e-3),
     )
     seeds = list(range(37))
-    runs, raws = lanes_run(clock, seeds, 4000)
-    relay0 = initial_state(clock, 0.3)[0][K.RELAY]
+    runs, raws = lanes_run(clock, seeds, 4000, alpha0)
+    relay0 = initial_state(clock, alpha0)[0][K.RELAY]
     for i in (0, 5, 31, 32, 36):
-        ref_c, ref_t = reference_run(clock, raws[i], 0.3, relay0)
+        ref_c, ref_t = reference_run(clock, raws[i], alpha0, relay0)
         got_c, got_t = runs[i]
         assert got_c.shape == ref_c.shape and len(ref_c) >= 3 and got_t.shape == ref_t.shape
         np.testing.assert_allclose(got_c, ref_c, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(got_t, ref_t, rtol=1e-12, atol=1e-15)
+        if alpha0 > 1.0:
+            assert got_c[:, K.C_AMAX].max() > 1.1 and got_c[:, K.C_AMIN].min() < -1.1
     # the scalar single-lane loop computes the very bits a vector lane does
-    ((one_c, one_t),), _ = lanes_run(clock, [seeds[5]], 4000)
+    ((one_c, one_t),), _ = lanes_run(clock, [seeds[5]], 4000, alpha0)
     np.testing.assert_array_equal(one_c, runs[5][0])
     np.testing.assert_array_equal(one_t, runs[5][1])
 

@@ -20,7 +20,9 @@ from horolab.engine.vecmath import (
     exp_neg,
     log_pos,
     prefer_wide_vectors,
+    sin_lane,
     sin_poly,
+    sin_small,
     sincos_quarter,
 )
 
@@ -36,6 +38,10 @@ def _apply(kind, x, out):
             out[i] = exp_neg(x[i])
         elif kind == 2:
             out[i] = sin_poly(x[i])
+        elif kind == 4:
+            out[i] = sin_small(x[i])
+        elif kind == 5:
+            out[i] = sin_lane(x[i])
         else:
             out[i] = sincos_quarter(x[i])[0] + 2.0 * sincos_quarter(x[i])[1]
 
@@ -81,6 +87,23 @@ def test_sin_matches_libm_to_two_ulp_of_one():
     small = x[-500:]
     # near zero the error is relative (sin x ≈ x is kept exact to the last bit)
     assert np.all(np.abs(_f(2, small) - np.sin(small)) <= EPS * np.abs(np.sin(small)))
+
+
+def test_small_angle_sin_matches_libm_and_the_lane_sin_joins_the_two():
+    x = np.concatenate(
+        [RNG.uniform(-1, 1, 400_000), np.linspace(-1, 1, 100_001), np.geomspace(1e-300, 1, 500)]
+    )
+    got, want = _f(4, x), np.sin(x)
+    assert np.all(np.abs(got - want) <= 1.5 * EPS)
+    small = x[-500:]
+    assert np.all(np.abs(_f(4, small) - np.sin(small)) <= EPS * np.abs(np.sin(small)))
+    # the lane sin is sin_small inside |x| ≤ 1 and sin_poly outside, bit for bit
+    y = np.concatenate([x, RNG.uniform(-10, 10, 100_000), [1.0, -1.0, np.nextafter(1.0, 2)]])
+    inside = np.abs(y) <= 1.0
+    lane = _f(5, y)
+    assert np.array_equal(lane[inside], _f(4, y[inside]))
+    assert np.array_equal(lane[~inside], _f(2, y[~inside]))
+    assert np.all(np.abs(lane - np.sin(y)) <= 1.5 * EPS)
 
 
 def test_sincos_on_the_quarter_circle():

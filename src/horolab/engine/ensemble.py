@@ -281,8 +281,9 @@ def pack_lanes(
         st, _ = initial_state(cl, amplitudes_rad[i])
         ch, j = divmod(int(lanes[i]), w)
         V[ch, list(L.STATE_ROWS), j] = st[list(fields)]
+        V[ch, L.R_MARK, j] = st[K.ALPHA]
         damp = 1.0 / (1.0 + c * 0.5 * dt)
-        params = (k, c, inv_i, damp, gamma, dt, esc[1], esc[2], esc[3], *kn.params[:5])
+        params = (k, c, inv_i, damp, gamma, dt, 0.5 * dt, esc[1], esc[2], esc[3], *kn.params[:5])
         V[ch, list(L.PARAM_ROWS), j] = params
         VR[ch, :, j] = streams[i]
         if kn.code == 3:

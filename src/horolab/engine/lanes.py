@@ -17,6 +17,17 @@ into vector instructions, and a rare third:
    and the crossing, tick and turning-point records are written exactly as the
    scalar kernel writes them.
 
+sin α1 is :func:`horolab.engine.vecmath.sin_lane`. The vector pass uses its small-angle
+branch alone (no range reduction) and flags a step that ends outside |α| ≤ 1, which
+the event pass then redoes and writes: the same bits, fewer operations for every
+clock swinging inside 57°.
+
+Energies. The accumulators hold Σ(M0 + M1)Δα and Σ(ω0 + ω1)Δα over the steps, which
+a crossing record scales by ½ and ½γ (exact for ½): two multiplications fewer per
+step. For the relay, whose torque is constant between flagged steps, the first sum is
+not formed step by step at all: each flagged step books the run since the last one
+as 2M·(α0 − α at the end of the last flagged step) (row ``R_MARK``).
+
 The state is double-buffered: a step reads one set of rows and writes the other
 (``SET``), so the start of a flagged step is still in memory for the event pass, and
 nothing is copied. The step's parity picks the set; it is a literal at each of the
@@ -50,7 +61,7 @@ from numba import njit, prange
 
 from . import kernel as K
 from .rng import next_word, normal_pair, unit
-from .vecmath import bits_of, exp_neg, fma, prefer_wide_vectors, sin_poly
+from .vecmath import SIN_SMALL_MAX, bits_of, exp_neg, fma, prefer_wide_vectors, sin_lane, sin_small
 
 #: lanes per vector instruction at the widest (AVX-512, doubles)
 VECTOR = 8
@@ -73,6 +84,7 @@ WIDTH = 32
     R_ENOISE,
     R_AMAX,
     R_AMIN,
+    R_MARK,
     R_FLAG,
     R_K,
     R_C,
@@ -80,6 +92,7 @@ WIDTH = 32
     R_DAMP,
     R_GAMMA,
     R_DT,
+    R_HDT,
     R_E0,
     R_E1,
     R_E2,
@@ -88,8 +101,8 @@ WIDTH = 32
     R_N2,
     R_N3,
     R_N4,
-) = range(30)
-ROWS = 30
+) = range(32)
+ROWS = 32
 #: the state (α, ω, relay, sin α) is double-buffered: step n reads the set at
 #: ``(n & 1)·SET`` and writes the other, so the start of a flagged step is still there
 #: for the event pass; ξ of an even step is in R_XI, of an odd one in R_XI1
@@ -103,12 +116,14 @@ _INLINE = dict(_FLAGS, inline="always")
 
 
 @njit(**_INLINE)
-def step(code, k, c, inv_i, damp, dt, p0, p1, p2, xi, a0, w0, s, sin0):
+def step(code, exact, k, c, inv_i, damp, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin0):
     """One Verlet step (kernel docstring): (α1, ω1, relay, sin α1, M_E start, M_E end, ω½).
 
-    ``damp`` = 1/(1 + cΔt/2) (a multiplication instead of the division per step).
+    ``damp`` = 1/(1 + cΔt/2) (a multiplication instead of the division per step),
+    ``hdt`` = Δt/2. sin α1 is :func:`~horolab.engine.vecmath.sin_lane`; with ``exact``
+    false it is :func:`~horolab.engine.vecmath.sin_small`, the same where |α1| ≤ 1
+    (the vector pass flags the other steps, and the event pass redoes them exactly).
     """
-    hdt = 0.5 * dt
     m0 = K.escapement_torque(code, p0, p1, p2, a0, w0, s)
     wh = fma(hdt, fma(-k, sin0, fma(m0 + xi, inv_i, -c * w0)), w0)
     a1 = fma(dt, wh, a0)
@@ -117,7 +132,7 @@ def step(code, k, c, inv_i, damp, dt, p0, p1, p2, xi, a0, w0, s, sin0):
         # side, at −α_r on the − side (s·α is exact: the same rule as two comparisons)
         s = -s if s * a1 >= p1 else s
     m1 = K.escapement_torque(code, p0, p1, p2, a1, wh, s)
-    sin1 = sin_poly(a1)
+    sin1 = sin_lane(a1) if exact else sin_small(a1)
     w1 = fma(hdt, fma(-k, sin1, (m1 + xi) * inv_i), wh) * damp
     return a1, w1, s, sin1, m0, m1, wh
 
@@ -237,11 +252,11 @@ def _uniform_pass(ncode, odd, c, width, S, RS, table):
 
 
 @njit(**_INLINE)
-def _lane_step(code, c, j, S, odd):
+def _lane_step(code, exact, c, j, S, odd):
     """Lane j of chunk c stepped from its start in state set ``odd``: the start
     (α0, ω0, relay, ξ) and :func:`step`'s results (α1, ω1, relay, sin α1, M_E at both
-    ends, ω½). The vector pass and the event pass both call it, so a flagged step is
-    recomputed with the very same loads and arithmetic."""
+    ends, ω½). The vector pass (``exact`` false) and the event pass (true) both call
+    it, so a flagged step is recomputed with the very same loads and arithmetic."""
     b0 = odd * SET
     a0 = S[ix(c, R_ALPHA + b0, j)]
     w0 = S[ix(c, R_OMEGA + b0, j)]
@@ -249,11 +264,13 @@ def _lane_step(code, c, j, S, odd):
     xi = S[ix(c, R_XI + odd, j)]
     a1, w1, s1, sin1, m0, m1, wh = step(
         code,
+        exact,
         S[ix(c, R_K, j)],
         S[ix(c, R_C, j)],
         S[ix(c, R_INVI, j)],
         S[ix(c, R_DAMP, j)],
         S[ix(c, R_DT, j)],
+        S[ix(c, R_HDT, j)],
         S[ix(c, R_E0, j)],
         S[ix(c, R_E1, j)],
         S[ix(c, R_E2, j)],
@@ -273,20 +290,22 @@ def _dynamics_pass(code, c, width, S, odd):
     returns whether any lane has an event."""
     b1 = SET - odd * SET
     for j in range(width):
-        a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, _ = _lane_step(code, c, j, S, odd)
-        ev = has_event(code, a0, a1, w0, w1, s0, s1, m0, m1)
+        a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, _ = _lane_step(code, False, c, j, S, odd)
+        # a step leaving |α| ≤ 1 is flagged too: the event pass redoes it with sin_lane
+        ev = has_event(code, a0, a1, w0, w1, s0, s1, m0, m1) | (abs(a1) > SIN_SMALL_MAX)
         S[ix(c, R_FLAG, j)] = 1.0 if ev else 0.0
         S[ix(c, R_ALPHA + b1, j)] = a1
         S[ix(c, R_OMEGA + b1, j)] = w1
         S[ix(c, R_RELAY + b1, j)] = s1
         S[ix(c, R_SIN + b1, j)] = sin1
         # a flagged step's energies are booked by the event pass (split at a crossing);
-        # 0.5·x·y is computed as x·(0.5·y): scaling by ½ is exact, so the bits are those
-        # of _records' 0.5·x·y, with one multiplication less
-        hda = 0.5 * (a1 - a0)
-        S[ix(c, R_EIN, j)] += 0.0 if ev else (m0 + m1) * hda
-        S[ix(c, R_EDISS, j)] += 0.0 if ev else S[ix(c, R_GAMMA, j)] * (w0 + w1) * hda
-        S[ix(c, R_ENOISE, j)] += 0.0 if ev else xi * (a1 - a0)
+        # the accumulators hold Σ(M0 + M1)Δα and Σ(ω0 + ω1)Δα, scaled by ½ and ½γ when
+        # a record is written (module docstring: energies)
+        da = a1 - a0
+        if code != 1:
+            S[ix(c, R_EIN, j)] += 0.0 if ev else (m0 + m1) * da
+        S[ix(c, R_EDISS, j)] += 0.0 if ev else (w0 + w1) * da
+        S[ix(c, R_ENOISE, j)] += 0.0 if ev else xi * da
     # a separate integer OR over the flags (inside the loop above, or as an early
     # exit, it would keep the loops from vectorising)
     bits = np.int64(0)
@@ -300,11 +319,12 @@ def _records(
     code, n, lane, dt, p1, gamma, xi, a0, w0, s0, a1, w1, s1, m0, m1, wh, acc, cross, ticks, nc, nt
 ):
     """The records of step n of ``lane``, from the step's start and end: a tick, the
-    swing's extremes, an upward zero crossing; ``acc`` = [E_in, E_diss, E_noise,
-    α_max, α_min] is updated (the energies split at a crossing)."""
+    swing's extremes, an upward zero crossing; ``acc`` = [Σ(M0 + M1)Δα, Σ(ω0 + ω1)Δα,
+    E_noise, α_max, α_min] is updated (the energies split at a crossing, and written
+    as E_in = ½·acc[0], E_diss = ½γ·acc[1])."""
     da = a1 - a0
-    d_in = 0.5 * (m0 + m1) * da
-    d_diss = gamma * 0.5 * (w0 + w1) * da
+    d_in = (m0 + m1) * da
+    d_diss = (w0 + w1) * da
     d_noise = xi * da
     th = -1.0
     side = 0.0
@@ -346,15 +366,33 @@ def _records(
         d_noise,
         a_max,
         a_min,
+        0.5,
+        0.5 * gamma,
     )
+
+
+@njit(**_INLINE)
+def _book_run(code, m0, a0, mark, acc_in):
+    """E_in of the unflagged steps since the last flagged one, for the relay (code 1):
+    its torque M = M0 is constant between flagged steps, so Σ(M + M)Δα telescopes to
+    2M·(α0 − α at the end of the last flagged step). Other forms sum it step by step."""
+    return acc_in + (m0 + m0) * (a0 - mark) if code == 1 else acc_in
 
 
 @njit(**_FLAGS)
 def _events(code, n, c, j, S, cross, ticks, nc, nt, acc):
     """Loop 3 for lane j of chunk c: the records of step n (the same step recomputed
-    from its start, still in the state set of step n)."""
-    a0, w0, s0, xi, a1, w1, s1, _, m0, m1, wh = _lane_step(code, c, j, S, n & 1)
-    acc[0] = S[ix(c, R_EIN, j)]
+    from its start, still in the state set of step n, with sin_lane: its end state is
+    written again, as the vector pass wrote it unless |α1| > 1)."""
+    odd = n & 1
+    a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, wh = _lane_step(code, True, c, j, S, odd)
+    b1 = SET - odd * SET
+    S[ix(c, R_ALPHA + b1, j)] = a1
+    S[ix(c, R_OMEGA + b1, j)] = w1
+    S[ix(c, R_RELAY + b1, j)] = s1
+    S[ix(c, R_SIN + b1, j)] = sin1
+    acc[0] = _book_run(code, m0, a0, S[ix(c, R_MARK, j)], S[ix(c, R_EIN, j)])
+    S[ix(c, R_MARK, j)] = a1
     acc[1] = S[ix(c, R_EDISS, j)]
     acc[2] = S[ix(c, R_ENOISE, j)]
     acc[3] = S[ix(c, R_AMAX, j)]
@@ -401,6 +439,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
     acc = np.empty(5)
     k, cc, inv_i = S[ix(0, R_K, 0)], S[ix(0, R_C, 0)], S[ix(0, R_INVI, 0)]
     damp, gamma, dt = S[ix(0, R_DAMP, 0)], S[ix(0, R_GAMMA, 0)], S[ix(0, R_DT, 0)]
+    hdt, mark = S[ix(0, R_HDT, 0)], S[ix(0, R_MARK, 0)]
     p0, p1, p2 = S[ix(0, R_E0, 0)], S[ix(0, R_E1, 0)], S[ix(0, R_E2, 0)]
     q0, q1, q2 = S[ix(0, R_N0, 0)], S[ix(0, R_N1, 0)], S[ix(0, R_N2, 0)]
     q3, q4 = S[ix(0, R_N3, 0)], S[ix(0, R_N4, 0)]
@@ -432,10 +471,11 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
         else:
             xi = 0.0
         a1, w1, s1, sn1, m0, m1, wh = step(
-            code, k, cc, inv_i, damp, dt, p0, p1, p2, xi, a, w, s, sn
+            code, True, k, cc, inv_i, damp, dt, hdt, p0, p1, p2, xi, a, w, s, sn
         )
-        if has_event(code, a, a1, w, w1, s, s1, m0, m1):
-            acc[0], acc[1], acc[2] = e_in, e_diss, e_noise
+        if has_event(code, a, a1, w, w1, s, s1, m0, m1) | (abs(a1) > SIN_SMALL_MAX):
+            acc[0], acc[1], acc[2] = _book_run(code, m0, a, mark, e_in), e_diss, e_noise
+            mark = a1
             acc[3], acc[4] = S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)]
             _records(
                 code,
@@ -464,8 +504,9 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
             S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)] = acc[3], acc[4]
         else:
             da = a1 - a
-            e_in += 0.5 * (m0 + m1) * da
-            e_diss += gamma * 0.5 * (w + w1) * da
+            if code != 1:
+                e_in += (m0 + m1) * da
+            e_diss += (w + w1) * da
             e_noise += xi * da
         a, w, s, sn = a1, w1, s1, sn1
         if nc[0] >= cap_c or nt[0] >= cap_t:
@@ -475,7 +516,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
     S[ix(0, R_ALPHA + b, 0)], S[ix(0, R_OMEGA + b, 0)] = a, w
     S[ix(0, R_RELAY + b, 0)], S[ix(0, R_SIN + b, 0)] = s, sn
     S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)] = e_in, e_diss, e_noise
-    S[ix(0, R_XI1, 0)] = xi_odd
+    S[ix(0, R_XI1, 0)], S[ix(0, R_MARK, 0)] = xi_odd, mark
     RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)] = r0, r1, r2, r3
     return done
 

@@ -10,6 +10,8 @@ becomes SIMD. Accuracy, tested against numpy on dense grids and random points:
 * :func:`exp_neg` — relative error ≤ 10⁻¹⁵ on [−708, 0], exactly 0 below;
 * :func:`sin_poly` — absolute error ≤ 3·10⁻¹⁶ for |x| ≤ 10 (Cody–Waite reduction
   by π; it degrades like |x|·10⁻¹⁷ for larger arguments);
+* :func:`sin_small` — the same for |x| ≤ 1 without the reduction (fewer operations),
+  and :func:`sin_lane`, which picks one of the two by |x|;
 * :func:`sincos_quarter` — sin and cos on [−π/4, π/4], absolute error ≤ 2·10⁻¹⁶.
 
 Every function is compiled with ``error_model="numpy"`` (no Python-style
@@ -178,12 +180,11 @@ S0, S1, S2, S3, S4, S5, S6, S7, S8, S9, S10, S11 = _S
 
 
 @njit(**_FLAGS)
-def _sin_reduced(r):
-    """sin r for |r| ≤ π/2: Taylor series to r^23 (truncation < 2e-19).
-
-    Evaluated by Estrin's scheme (a tree of fused multiply-adds, depth 4 instead of
-    Horner's 11): sin α sits on the dependency chain from one step to the next.
-    """
+def _sin_terms(r):
+    """The pieces of sin r / r − 1 = Σ c_i x^i (x = r²) by Estrin's scheme (a tree of
+    fused multiply-adds, depth 4 instead of Horner's 11: sin α sits on the dependency
+    chain from one step to the next): x, x², x⁸, the sum through x^7 (c1..c7) and
+    c8 + c9·x."""
     x = r * r
     x2 = x * x
     x4 = x2 * x2
@@ -193,11 +194,17 @@ def _sin_reduced(r):
     a2 = fma(S5, x, S4)
     a3 = fma(S7, x, S6)
     a4 = fma(S9, x, S8)
-    a5 = fma(S11, x, S10)
     b0 = fma(a1, x2, a0)
     b1 = fma(a3, x2, a2)
-    b2 = fma(a5, x2, a4)
     lo = fma(b1, x4, b0)  # −x/6 + … through x^7
+    return x, x2, x8, lo, a4
+
+
+@njit(**_FLAGS)
+def _sin_reduced(r):
+    """sin r for |r| ≤ π/2: Taylor series to r^23 (truncation < 2e-19)."""
+    x, x2, x8, lo, a4 = _sin_terms(r)
+    b2 = fma(fma(S11, x, S10), x2, a4)
     # sin r = r·(1 + lo + x^8·b2), with the leading 1 exact: r + r·(lo + x^8·b2)
     return fma(r, fma(b2, x8, lo), r)
 
@@ -215,6 +222,29 @@ def sin_poly(x):
     r = fma(-kf, PI_LO, fma(-kf, PI_HI, x))
     s = _sin_reduced(r)
     return -s if (bits_of(t) & 1) else s
+
+
+#: |x| up to which :func:`sin_small` holds
+SIN_SMALL_MAX = 1.0
+
+
+@njit(**_FLAGS)
+def sin_small(x):
+    """sin x for |x| ≤ SIN_SMALL_MAX = 1 (57°): the series to x^19 (truncation
+    < 2·10⁻²⁰), with no range reduction.
+
+    A clock's pendulum swings far inside this range; the lane kernel flags a step
+    whose angle leaves it, and that step is redone with :func:`sin_lane`.
+    """
+    _, _, x8, lo, a4 = _sin_terms(x)
+    return fma(x, fma(a4, x8, lo), x)
+
+
+@njit(**_FLAGS)
+def sin_lane(x):
+    """sin x as the lane kernel defines it: :func:`sin_small` where |x| ≤ 1, else
+    :func:`sin_poly` (both within 1.5 ulp; this fixes which bits a lane gets)."""
+    return sin_small(x) if abs(x) <= SIN_SMALL_MAX else sin_poly(x)
 
 
 @njit(**_FLAGS)
