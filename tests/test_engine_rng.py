@@ -15,15 +15,14 @@ import pytest
 from numba import njit
 from scipy import stats
 
-from horolab.engine.rng import fill_raw, next_word, normal_pair, seed_state
+from horolab.engine import rng as R
+from horolab.engine.rng import fill_raw, next_word, seed_state
 from horolab.engine.vecmath import (
     exp_neg,
-    log_pos,
     prefer_wide_vectors,
     sin_lane,
     sin_poly,
     sin_small,
-    sincos_quarter,
 )
 
 MASK = (1 << 64) - 1
@@ -32,18 +31,14 @@ MASK = (1 << 64) - 1
 @njit(cache=True)
 def _apply(kind, x, out):
     for i in range(x.shape[0]):
-        if kind == 0:
-            out[i] = log_pos(x[i])
-        elif kind == 1:
+        if kind == 1:
             out[i] = exp_neg(x[i])
         elif kind == 2:
             out[i] = sin_poly(x[i])
         elif kind == 4:
             out[i] = sin_small(x[i])
-        elif kind == 5:
-            out[i] = sin_lane(x[i])
         else:
-            out[i] = sincos_quarter(x[i])[0] + 2.0 * sincos_quarter(x[i])[1]
+            out[i] = sin_lane(x[i])
 
 
 def _f(kind: int, x: np.ndarray) -> np.ndarray:
@@ -54,20 +49,6 @@ def _f(kind: int, x: np.ndarray) -> np.ndarray:
 
 RNG = np.random.default_rng(2026)
 EPS = np.finfo(float).eps  # 2.2e-16
-
-
-def test_log_matches_libm_to_two_ulp():
-    x = np.concatenate(
-        [
-            RNG.random(200_000) + 2.0**-53,
-            np.exp(RNG.uniform(-690, 690, 200_000)),
-            [2.0**-53, 0.5, 1.0 - 2.0**-53, 1.0, 2.0, np.sqrt(2.0), np.nextafter(np.sqrt(2.0), 3)],
-        ]
-    )
-    got, want = _f(0, x), np.log(x)
-    err = np.abs(got - want)
-    assert np.all(err <= 2 * EPS * np.maximum(np.abs(want), 1.0))
-    assert _f(0, np.array([1.0]))[0] == 0.0
 
 
 def test_exp_matches_libm_to_five_ulp_and_underflows_to_zero():
@@ -104,12 +85,6 @@ def test_small_angle_sin_matches_libm_and_the_lane_sin_joins_the_two():
     assert np.array_equal(lane[inside], _f(4, y[inside]))
     assert np.array_equal(lane[~inside], _f(2, y[~inside]))
     assert np.all(np.abs(lane - np.sin(y)) <= 1.5 * EPS)
-
-
-def test_sincos_on_the_quarter_circle():
-    x = np.linspace(-np.pi / 4, np.pi / 4, 200_001)
-    got = _f(3, x)
-    assert np.all(np.abs(got - (np.sin(x) + 2 * np.cos(x))) <= 4 * EPS)
 
 
 def _xoshiro_python(s: list[int], n: int) -> list[int]:
@@ -179,23 +154,27 @@ def test_normals_have_gaussian_moments_tails_and_shape():
         count = np.count_nonzero(np.abs(z) > k)
         assert abs(count - N * p) < 4 * math.sqrt(N * p * (1 - p)), k
     assert stats.kstest(z[: 1 << 20], "norm").pvalue > 1e-3
-    # the largest |z| Box–Muller can give from 53-bit uniforms
-    assert np.abs(z).max() <= math.sqrt(-2 * math.log(2.0**-53)) + 1e-12
+    # beyond the base edge r every value comes from the tail method
+    p = math.erfc(R.ZIG_R / math.sqrt(2))
+    count = np.count_nonzero(np.abs(z) > R.ZIG_R)
+    assert abs(count - N * p) < 4 * math.sqrt(N * p)
+    # the density, bin by bin, wedges included (0.05σ bins over ±4σ: χ² against the
+    # normal's bin probabilities)
+    edges = np.linspace(-4, 4, 161)
+    counts = np.histogram(z, edges)[0]
+    want = N * np.diff(stats.norm.cdf(edges))
+    chi2 = np.sum((counts - want) ** 2 / want)
+    assert stats.chi2.sf(chi2, len(want) - 1) > 1e-3
 
 
-def test_normals_are_uncorrelated_within_and_across_pairs():
+def test_normals_are_uncorrelated():
     z = _stream(1, N, 12)
-    half = N // 2
-    bound = 4.0 / math.sqrt(half)
-    assert abs(np.corrcoef(z[0::2], z[1::2])[0, 1]) < bound  # the two of a pair
-    assert abs(np.corrcoef(z[1:-1:2], z[2::2])[0, 1]) < bound  # neighbouring pairs
-    # the pair's radius and angle are independent: z0² + z1² is exponential with mean 2
-    r2 = z[0::2] ** 2 + z[1::2] ** 2
-    assert abs(r2.mean() - 2.0) < 4 * 2.0 / math.sqrt(half)
-    # the angle is uniform over the four quadrants
-    quadrant = (z[0::2] > 0).astype(int) + 2 * (z[1::2] > 0)
-    counts = np.bincount(quadrant, minlength=4)
-    assert stats.chisquare(counts).pvalue > 1e-3
+    bound = 4.0 / math.sqrt(N)
+    for lag in (1, 2, 3):
+        assert abs(np.corrcoef(z[:-lag], z[lag:])[0, 1]) < bound, lag
+    # and so are their squares (a slow-path draw takes extra words: no trace of it)
+    q = z * z
+    assert abs(np.corrcoef(q[:-1], q[1:])[0, 1]) < bound
 
 
 def test_uniforms_are_uniform_on_the_unit_interval():
@@ -206,21 +185,77 @@ def test_uniforms_are_uniform_on_the_unit_interval():
     assert abs(np.corrcoef(u[:-1], u[1:])[0, 1]) < 4 / math.sqrt(N)
 
 
+def test_ziggurat_layers_have_equal_areas():
+    n, x, f = R.ZIG_LAYERS, R.ZIG_X, R.ZIG_F
+    assert R.ziggurat_base(n) == R.ZIG_R == x[1]
+    assert np.all(np.diff(x) < 0) and x[n] == 0.0 and f[n] == 1.0 and f[0] == 0.0
+    np.testing.assert_allclose(f[1:], np.exp(-0.5 * x[1:] ** 2), rtol=1e-15)
+    v = R.ZIG_R * math.exp(-0.5 * R.ZIG_R**2) + R._tail_area(R.ZIG_R)
+    assert x[0] * f[1] == pytest.approx(v, rel=1e-15)  # the base layer as one box
+    areas = x[1:n] * (f[2:] - f[1:n])
+    np.testing.assert_allclose(areas, v, rtol=2e-12)
+    # the tail's area, from scipy against our erfc form
+    assert R._tail_area(R.ZIG_R) == pytest.approx(
+        math.sqrt(2 * math.pi) * stats.norm.sf(R.ZIG_R), rel=1e-13
+    )
+
+
+def _word(layer: int, u: float, negative: bool = False) -> np.uint64:
+    return np.uint64((int(u * 2**52) << 12) | (int(negative) << 11) | layer)
+
+
 @njit(cache=True)
-def _pair(a, b):
-    return normal_pair(a, b)
+def _fast(words):
+    out = np.empty(words.shape[0])
+    for i in range(words.shape[0]):
+        out[i] = R.normal_fast(words[i])
+    return out
 
 
-def test_box_muller_quadrant_rotation():
-    """The angle's two low bits turn (cos φ, sin φ) by quarter turns."""
-    w_r = np.uint64(1 << 62)
-    u = ((int(w_r) >> 11) + 1) * 2.0**-53  # ≈ 1/4
-    base = np.uint64(123456789 << 11)
-    z = [np.array(_pair(w_r, np.uint64(int(base) | q))) for q in range(4)]
-    for q in range(1, 4):
-        turned = np.array([[0, -1], [1, 0]]) @ z[q - 1]
-        np.testing.assert_allclose(z[q], turned, rtol=0, atol=1e-15)
-    assert np.hypot(*z[0]) == pytest.approx(math.sqrt(-2 * math.log(u)), rel=1e-15)
+@njit(cache=True)
+def _slow_from(w, states):
+    out = np.empty(states.shape[0])
+    for i in range(states.shape[0]):
+        out[i] = R.normal_slow(w, states[i, 0], states[i, 1], states[i, 2], states[i, 3])[0]
+    return out
+
+
+def test_ziggurat_fast_path_takes_its_share_of_words():
+    words = _words(seed_state(np.random.default_rng(3)), N)
+    z = _fast(words)
+    slow = np.isnan(z)
+    x = R.ZIG_X
+    p = np.mean(x[1:] / x[:-1])  # the inner box's share of each layer
+    assert abs(slow.mean() - (1 - p)) < 4 * math.sqrt(p * (1 - p) / N)
+    assert 1 - p == pytest.approx(0.00227, abs=1e-5)
+    # the point: layer from the low bits, sign from bit 11, u from the top 52
+    w = _word(7, 0.25, negative=True)
+    assert _fast(np.array([w]))[0] == -0.25 * x[7]
+
+
+def test_ziggurat_tail_follows_the_normal_tail():
+    """A base-layer word outside its box gives a value beyond r, distributed as the
+    normal's tail there."""
+    states = np.stack([seed_state(np.random.default_rng(s)) for s in range(20_000)])
+    z = _slow_from(_word(0, 0.999), states)
+    assert np.all(z > R.ZIG_R)
+    tail = stats.norm.sf(R.ZIG_R)
+    assert stats.kstest(z, lambda t: 1 - stats.norm.sf(t) / tail).pvalue > 1e-3
+    assert np.all(_slow_from(_word(0, 0.999, negative=True), states[:100]) < -R.ZIG_R)
+
+
+@pytest.mark.parametrize("layer", [1, 300, 2046])
+def test_ziggurat_wedge_accepts_under_the_curve(layer):
+    """A word in a layer's wedge is kept with probability (f(x) − f(X[i]))/(f(X[i+1]) −
+    f(X[i])); otherwise a new draw starts (which gives exactly x again with probability 0)."""
+    x, f = R.ZIG_X, R.ZIG_F
+    u = int(0.5 * (1 + x[layer + 1] / x[layer]) * 2**52) * 2.0**-52  # halfway across
+    point = u * x[layer]
+    states = np.stack([seed_state(np.random.default_rng(s)) for s in range(20_000)])
+    z = _slow_from(_word(layer, u), states)
+    kept = np.mean(z == point)
+    p = (math.exp(-0.5 * point**2) - f[layer]) / (f[layer + 1] - f[layer])
+    assert abs(kept - p) < 4 * math.sqrt(p * (1 - p) / len(z))
 
 
 def test_stream_in_blocks_equals_one_draw():

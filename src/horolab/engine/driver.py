@@ -75,11 +75,7 @@ def initial_state(clock: Clock, amplitude_rad: float) -> tuple[np.ndarray, np.nd
 def draw_raw(
     stream: np.ndarray, kn: KernelNoise, n: int, out: np.ndarray | None = None
 ) -> np.ndarray:
-    """The next n raw random numbers of a clock's stream (uint64[4], advanced), into ``out``.
-
-    Normals come in Box–Muller pairs: a call with an odd n drops the last pair's second
-    value, so a stream cut into blocks must use even blocks (the drivers do).
-    """
+    """The next n raw random numbers of a clock's stream (uint64[4], advanced), into ``out``."""
     out = np.empty(n) if out is None else out[:n]
     fill_raw(stream, kn.raw, out)
     return out

@@ -271,9 +271,9 @@ def pack_lanes(
         lanes = np.arange(len(clocks))
     n_chunks = int(lanes.max()) // w + 1
     S = _aligned_zeros(n_chunks * L.ROWS * w, np.float64)
-    RS = _aligned_zeros(n_chunks * 4 * w, np.uint64)
+    RS = _aligned_zeros(n_chunks * L.RS_WORDS * w, np.uint64)
     V = S.reshape(n_chunks, L.ROWS, w)
-    VR = RS.reshape(n_chunks, 4, w)
+    VR = RS.reshape(n_chunks, L.RS_WORDS, w)
     table = np.zeros(1)
     fields = (K.ALPHA, K.OMEGA, K.RELAY, K.SIN, K.E_IN, K.E_DISS, K.E_NOISE, K.A_MAX, K.A_MIN)
     for i, cl in enumerate(clocks):
@@ -285,7 +285,7 @@ def pack_lanes(
         damp = 1.0 / (1.0 + c * 0.5 * dt)
         params = (k, c, inv_i, damp, gamma, dt, 0.5 * dt, esc[1], esc[2], esc[3], *kn.params[:5])
         V[ch, list(L.PARAM_ROWS), j] = params
-        VR[ch, :, j] = streams[i]
+        VR[ch, :4, j] = streams[i]
         if kn.code == 3:
             table = kn.table
     return S, RS, table
@@ -416,9 +416,8 @@ def _run_events(
     npar = np.stack([kn.params for kn in kns])
     table = kns[0].table
     # keep the noise block of the whole ensemble near 16 MB (results do not depend on
-    # it); even, so that Box–Muller pairs never straddle two blocks
+    # it)
     block_steps = int(min(block_steps, max(4096, MAX_BLOCK_VALUES // m)))
-    block_steps += block_steps % 2
     a0, max_steps = _limits(clocks, need)
     st = np.empty((m, K.ST_SIZE))
     ist = np.empty((m, K.IST_SIZE), dtype=np.int64)

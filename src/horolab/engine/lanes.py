@@ -5,8 +5,9 @@ the group is two loops over its lanes, each straight-line code that LLVM turns
 into vector instructions, and a rare third:
 
 1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
-   raw number, which the noise model turns into the torque ξ; normals come as
-   Box–Muller pairs, both drawn on the even step (the odd step has nothing to draw);
+   word, which the noise model turns into the torque ξ; a normal is the ziggurat's
+   fast path, or NaN where the word needs the slow path (0.23 % of words), which
+   then flags the step;
 2. **dynamics**: the velocity-Verlet step of :mod:`horolab.engine.kernel` (the same
    scheme; :func:`horolab.engine.vecmath.sin_poly` for sin α, explicit fused
    multiply-adds, 1/(1 + cΔt/2) as a factor, selects for the escapement), the energy
@@ -15,7 +16,8 @@ into vector instructions, and a rare third:
 3. **events**, only for flagged lanes (a few steps per period): the step is
    recomputed from its start state by the same function — so bit for bit the same —
    and the crossing, tick and turning-point records are written exactly as the
-   scalar kernel writes them.
+   scalar kernel writes them. A NaN ξ is first replaced by the ziggurat's full
+   draw from the lane's generator (its first word is kept in ``RS``).
 
 sin α1 is :func:`horolab.engine.vecmath.sin_lane`. The vector pass uses its small-angle
 branch alone (no range reduction) and flags a step that ends outside |α| ≤ 1, which
@@ -60,7 +62,7 @@ import numpy as np
 from numba import njit, prange
 
 from . import kernel as K
-from .rng import next_word, normal_pair, unit
+from .rng import next_word, normal_fast, normal_slow, unit
 from .vecmath import SIN_SMALL_MAX, bits_of, exp_neg, fma, prefer_wide_vectors, sin_lane, sin_small
 
 #: lanes per vector instruction at the widest (AVX-512, doubles)
@@ -78,7 +80,7 @@ WIDTH = 32
     _R_RELAY1,
     _R_SIN1,
     R_XI,
-    R_XI1,
+    _R_XI1,
     R_EIN,
     R_EDISS,
     R_ENOISE,
@@ -105,7 +107,7 @@ WIDTH = 32
 ROWS = 32
 #: the state (α, ω, relay, sin α) is double-buffered: step n reads the set at
 #: ``(n & 1)·SET`` and writes the other, so the start of a flagged step is still there
-#: for the event pass; ξ of an even step is in R_XI, of an odd one in R_XI1
+#: for the event pass; ξ of an even step is in R_XI, of an odd one in R_XI + 1
 SET = 4
 #: the rows of the state the driver sets, and of the parameters (the last rows), in order
 STATE_ROWS = (R_ALPHA, R_OMEGA, R_RELAY, R_SIN, R_EIN, R_EDISS, R_ENOISE, R_AMAX, R_AMIN)
@@ -158,9 +160,11 @@ def noise_torque(ncode, q0, q1, q2, q3, q4, table, r):
     return 0.0
 
 
+#: words of RS per lane: the generator's four, and the step's first word
+RS_WORDS = 5
 _UW = np.uint64(WIDTH)
 _UROWS = np.uint64(ROWS)
-_U4 = np.uint64(4)
+_URSW = np.uint64(RS_WORDS)
 
 
 @njit(**_INLINE)
@@ -188,7 +192,7 @@ def ix(c, row, j):
 @njit(**_INLINE)
 def wx(c, word, j):
     """Index of (chunk c, generator word, lane j) in RS (unsigned, as :func:`ix`)."""
-    return (np.uint64(c) * _U4 + np.uint64(word)) * _UW + np.uint64(j)
+    return (np.uint64(c) * _URSW + np.uint64(word)) * _UW + np.uint64(j)
 
 
 @njit(**_INLINE)
@@ -209,20 +213,17 @@ def _set_state(RS, c, j, s0, s1, s2, s3):
 def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
     """Loop 1 over chunk c: ξ of every lane for this step, into row R_XI + odd.
 
-    Normals come in Box–Muller pairs: an even step draws both, for itself and for the
-    odd step after it (which then has nothing to draw). No noise: the ξ rows stay 0.
+    A normal is the ziggurat's fast path; where it needs the slow one, ξ is NaN (the
+    step is then flagged) and the word waits in RS row 4 for the event pass. No
+    noise: the ξ rows stay 0.
     """
     if raw_kind == 1:
-        if odd == 0:
-            for j in range(width):
-                s0, s1, s2, s3 = _state(RS, c, j)
-                w_r, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
-                w_a, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
-                _set_state(RS, c, j, s0, s1, s2, s3)
-                z0, z1 = normal_pair(w_r, w_a)
-                q0 = S[ix(c, R_N0, j)]
-                S[ix(c, R_XI, j)] = q0 * z0
-                S[ix(c, R_XI1, j)] = q0 * z1
+        for j in range(width):
+            s0, s1, s2, s3 = _state(RS, c, j)
+            w, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
+            _set_state(RS, c, j, s0, s1, s2, s3)
+            RS[wx(c, 4, j)] = w
+            S[ix(c, R_XI + odd, j)] = S[ix(c, R_N0, j)] * normal_fast(w)
     elif raw_kind == 2:
         # the noise code as a literal in each loop: a branch on it inside the loop
         # would keep the loop from vectorising
@@ -291,8 +292,9 @@ def _dynamics_pass(code, c, width, S, odd):
     b1 = SET - odd * SET
     for j in range(width):
         a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, _ = _lane_step(code, False, c, j, S, odd)
-        # a step leaving |α| ≤ 1 is flagged too: the event pass redoes it with sin_lane
-        ev = has_event(code, a0, a1, w0, w1, s0, s1, m0, m1) | (abs(a1) > SIN_SMALL_MAX)
+        # a step leaving |α| ≤ 1 is flagged too (the event pass redoes it with sin_lane),
+        # and so is a NaN ξ, which makes α1 NaN (a normal for the slow path)
+        ev = has_event(code, a0, a1, w0, w1, s0, s1, m0, m1) | (not abs(a1) <= SIN_SMALL_MAX)
         S[ix(c, R_FLAG, j)] = 1.0 if ev else 0.0
         S[ix(c, R_ALPHA + b1, j)] = a1
         S[ix(c, R_OMEGA + b1, j)] = w1
@@ -380,11 +382,18 @@ def _book_run(code, m0, a0, mark, acc_in):
 
 
 @njit(**_FLAGS)
-def _events(code, n, c, j, S, cross, ticks, nc, nt, acc):
+def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
     """Loop 3 for lane j of chunk c: the records of step n (the same step recomputed
     from its start, still in the state set of step n, with sin_lane: its end state is
     written again, as the vector pass wrote it unless |α1| > 1)."""
     odd = n & 1
+    xi = S[ix(c, R_XI + odd, j)]
+    if xi != xi:
+        # the ziggurat's slow path, from the word the noise pass drew
+        s0, s1, s2, s3 = _state(RS, c, j)
+        z, s0, s1, s2, s3 = normal_slow(RS[wx(c, 4, j)], s0, s1, s2, s3)
+        _set_state(RS, c, j, s0, s1, s2, s3)
+        S[ix(c, R_XI + odd, j)] = S[ix(c, R_N0, j)] * z
     a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, wh = _lane_step(code, True, c, j, S, odd)
     b1 = SET - odd * SET
     S[ix(c, R_ALPHA + b1, j)] = a1
@@ -451,20 +460,18 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
         S[ix(0, R_SIN + b, 0)],
     )
     e_in, e_diss, e_noise = S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)]
-    xi_odd = S[ix(0, R_XI1, 0)]
     r0, r1, r2, r3 = RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)]
     done = n_steps
     for i in range(n_steps):
         n = step0 + i
+        slow = False
         if raw_kind == 1:
-            if (n & 1) == 0:
-                w_r, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
-                w_a, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
-                z0, z1 = normal_pair(w_r, w_a)
-                xi = q0 * z0
-                xi_odd = q0 * z1
-            else:
-                xi = xi_odd
+            wd, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
+            z = normal_fast(wd)
+            slow = z != z
+            if slow:
+                z, r0, r1, r2, r3 = normal_slow(wd, r0, r1, r2, r3)
+            xi = q0 * z
         elif raw_kind == 2:
             wd, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
             xi = noise_torque(ncode, q0, q1, q2, q3, q4, table, unit(wd))
@@ -473,7 +480,8 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
         a1, w1, s1, sn1, m0, m1, wh = step(
             code, True, k, cc, inv_i, damp, dt, hdt, p0, p1, p2, xi, a, w, s, sn
         )
-        if has_event(code, a, a1, w, w1, s, s1, m0, m1) | (abs(a1) > SIN_SMALL_MAX):
+        # flagged as the vector pass flags it: its NaN ξ stands for a slow-path normal
+        if has_event(code, a, a1, w, w1, s, s1, m0, m1) | (not abs(a1) <= SIN_SMALL_MAX) | slow:
             acc[0], acc[1], acc[2] = _book_run(code, m0, a, mark, e_in), e_diss, e_noise
             mark = a1
             acc[3], acc[4] = S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)]
@@ -516,7 +524,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
     S[ix(0, R_ALPHA + b, 0)], S[ix(0, R_OMEGA + b, 0)] = a, w
     S[ix(0, R_RELAY + b, 0)], S[ix(0, R_SIN + b, 0)] = s, sn
     S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)] = e_in, e_diss, e_noise
-    S[ix(0, R_XI1, 0)], S[ix(0, R_MARK, 0)] = xi_odd, mark
+    S[ix(0, R_MARK, 0)] = mark
     RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)] = r0, r1, r2, r3
     return done
 
@@ -549,7 +557,7 @@ def _run(
             if hit:
                 for j in range(width):
                     if S[ix(c, R_FLAG, j)] != 0.0:
-                        _events(code, n, c, j, S, cross, ticks, nc, nt, acc)
+                        _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc)
                         lane = c * WIDTH + j
                         full |= nc[lane] >= cap_c or nt[lane] >= cap_t
         if full:
@@ -567,8 +575,8 @@ def integrate_lanes(
     Stops after the step that fills some lane's crossing or tick buffer (the caller
     empties the buffers, resetting the counts ``nc``/``nt``, and calls again).
     ``raw_kind``: 0 none, 1 normals, 2 uniforms (``ncode``, the noise code, says what
-    they become; ``table`` has at least one entry). Normals come in pairs: ``step0``
-    is the lanes' step count, the same for all of them.
+    they become; ``table`` has at least one entry). ``step0`` is the lanes' step
+    count, the same for all of them (its parity picks the state set).
     """
     prefer_wide_vectors()
     # the relay (code 1, the paper's escapement) gets a loop nest of its own with the

@@ -1,4 +1,4 @@
-"""Per-clock random streams that the kernels draw in place: xoshiro256++ and Box–Muller.
+"""Per-clock random streams that the kernels draw in place: xoshiro256++ and a ziggurat.
 
 Each clock owns a xoshiro256++ generator (Blackman & Vigna 2018; 256-bit state,
 period 2²⁵⁶ − 1) whose four state words are drawn from the clock's numpy
@@ -10,12 +10,20 @@ an array, for the event scheme, the naive reference and the tests.
 The stream of one clock, word by word (``w_0, w_1, …`` = successive outputs):
 
 * **uniforms** (Maxwell–Boltzmann, gas table): ``u_i = (w_i >> 11)·2⁻⁵³`` ∈ [0, 1);
-* **normals**, in Box–Muller pairs from two words: ``U = ((w_{2k} >> 11) + 1)·2⁻⁵³``
-  ∈ (0, 1], ``R = √(−2 ln U)``, and an angle θ = q·π/2 + φ with quadrant
-  ``q = w_{2k+1} & 3`` and φ = π/2·((w_{2k+1} >> 11)·2⁻⁵³ − ½) ∈ [−π/4, π/4);
-  ``z_{2k} = R cos θ``, ``z_{2k+1} = R sin θ``. θ is uniform on the circle, so the
-  pair is two independent standard normals (exact transform; tails to
-  √(−2 ln 2⁻⁵³) = 8.57σ).
+* **normals**, by the ziggurat method (Marsaglia & Tsang 2000, in the form of Doornik
+  2005) with ``ZIG_LAYERS`` = 2048 layers of equal area under e^(−x²/2): a word gives
+  the layer ``i = w & 2047``, the sign (bit 11) and ``u = (w >> 12)·2⁻⁵²`` ∈ [0, 1);
+  ``x = u·X[i]`` is the normal whenever ``x < X[i+1]`` (99.77 % of words: a table
+  look-up and a multiplication, no transcendental function). Otherwise
+  (:func:`normal_slow`) the point is tested against the curve with a further word
+  (the wedge), or, in the base layer, a value is drawn from the tail beyond
+  ``r = X[1]`` ≈ 4.22 by Marsaglia's exponential method; a rejected point starts
+  again with the next word. The method is exact: its only approximation is the
+  double-precision table, whose layers have equal area to ~10⁻¹⁴ (tested).
+
+The lane kernel does the first test in its vector loop and marks a rejected word
+with a NaN; the event pass finishes that draw with :func:`normal_slow` from the
+lane's own generator, as the scalar paths do, so every path gives the same numbers.
 """
 
 from __future__ import annotations
@@ -24,13 +32,11 @@ import math
 
 import numpy as np
 from numba import njit
-
-from .vecmath import log_pos, sincos_quarter, sqrt
+from scipy.special import erfc
 
 #: words of generator state per clock
 STATE_WORDS = 4
 TWO_M53 = 2.0**-53
-HALF_PI = 0.5 * math.pi
 
 _U11 = np.uint64(11)
 _U17 = np.uint64(17)
@@ -40,8 +46,6 @@ _U45 = np.uint64(45)
 _U19 = np.uint64(19)
 _ZERO_U = np.uint64(0)
 _ONE_U = np.uint64(1)
-_TWO_U = np.uint64(2)
-_ONE = np.int64(1)
 
 _FLAGS = {"cache": True, "nogil": True, "inline": "always", "error_model": "numpy"}
 
@@ -75,21 +79,114 @@ def unit(w):
     return float(np.int64(w >> _U11)) * TWO_M53
 
 
+def _tail_area(r: float) -> float:
+    """∫_r^∞ e^(−x²/2) dx."""
+    return math.sqrt(0.5 * math.pi) * float(erfc(r / math.sqrt(2.0)))
+
+
+def _layers(n: int, r: float) -> tuple[np.ndarray, float]:
+    """Layer edges X[0..n] for a base edge r, and how far the top misses 1: the layer
+    above edge x has area v = r·f(r) + tail(r), so it ends where f = f(x) + v/x
+    (log1p/expm1 near the top, where f → 1)."""
+    v = r * math.exp(-0.5 * r * r) + _tail_area(r)
+    x = np.zeros(n + 1)
+    x[0] = v / math.exp(-0.5 * r * r)  # the base layer, rectangle and tail, as one box
+    x[1] = r
+    for i in range(1, n - 1):
+        y = math.expm1(-0.5 * x[i] * x[i]) + v / x[i]  # f(x_{i+1}) − 1
+        if y >= 0.0:
+            return x, math.inf
+        x[i + 1] = math.sqrt(-2.0 * math.log1p(y))
+    return x, math.expm1(-0.5 * x[n - 1] ** 2) + v / x[n - 1]  # 0 for the exact r
+
+
+def ziggurat_base(n: int) -> float:
+    """The base edge r for n layers: the r whose layers close at the top, f = 1
+    (bisection; of the two doubles around the root, the one that misses by less)."""
+    lo, hi = 2.0, 8.0
+    while np.nextafter(lo, hi) < hi:
+        mid = 0.5 * (lo + hi)
+        if _layers(n, mid)[1] > 0.0:  # the layers reach the top too soon: r too small
+            lo = mid
+        else:
+            hi = mid
+    return min(lo, hi, key=lambda r: abs(_layers(n, r)[1]))
+
+
+def ziggurat_tables(n: int, r: float) -> tuple[np.ndarray, np.ndarray]:
+    """(X, F): the edges X[0..n] of n layers of equal area under f(x) = e^(−x²/2), x ≥ 0
+    (X[1] = r, the base layer's edge; X[0] = v/f(r), its width as a box; X[n] = 0),
+    and F = f(X) (F[0] = 0, the foot of the base layer)."""
+    x, _ = _layers(n, r)
+    x[n] = 0.0
+    f = np.exp(-0.5 * x * x)
+    f[0] = 0.0
+    return x, f
+
+
+#: layers of the ziggurat (a power of two: the low bits of a word pick one)
+ZIG_LAYERS = 2048
+#: their base edge, ``ziggurat_base(ZIG_LAYERS)`` (tested; a constant, so that import
+#: does not run the bisection)
+ZIG_R = 4.216370409511898
+ZIG_X, ZIG_F = ziggurat_tables(ZIG_LAYERS, ZIG_R)
+_ZIG_MASK = np.uint64(ZIG_LAYERS - 1)
+_U12 = np.uint64(12)
+TWO_M52 = 2.0**-52
+
+
 @njit(**_FLAGS)
-def normal_pair(w_radius, w_angle):
-    """Box–Muller: two independent standard normals from two words (module docstring)."""
-    u = float(np.int64(w_radius >> _U11) + _ONE) * TWO_M53
-    rad = sqrt(-2.0 * log_pos(u))
-    sn, cs = sincos_quarter(HALF_PI * (unit(w_angle) - 0.5))
-    # rotate (cos φ, sin φ) by q = w_angle & 3 quarter turns: a quarter turn for the
-    # low bit, a half turn (negation) for the next (selects, not a switch)
-    odd = (w_angle & _ONE_U) != _ZERO_U
-    half = (w_angle & _TWO_U) != _ZERO_U
-    c = -sn if odd else cs
-    s = cs if odd else sn
-    c = -c if half else c
-    s = -s if half else s
-    return rad * c, rad * s
+def _zig_point(w):
+    """(layer, x = u·X[layer] ≥ 0, negative?) of a word."""
+    i = np.int64(w & _ZIG_MASK)
+    x = float(np.int64(w >> _U12)) * TWO_M52 * ZIG_X[i]
+    neg = ((w >> _U11) & _ONE_U) != _ZERO_U
+    return i, x, neg
+
+
+@njit(**_FLAGS)
+def normal_fast(w):
+    """The ziggurat's first test, as straight-line code (vectorisable): the standard
+    normal of word w, or NaN where the point falls outside the layer's inner box."""
+    i, x, neg = _zig_point(w)
+    x = x if x < ZIG_X[i + 1] else np.nan
+    return -x if neg else x
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def normal_slow(w, s0, s1, s2, s3):
+    """The whole ziggurat draw from word w, taking further words from the generator
+    (s0..s3) where the first test fails: (normal, new state)."""
+    while True:
+        i, x, neg = _zig_point(w)
+        if x < ZIG_X[i + 1]:
+            return (-x if neg else x), s0, s1, s2, s3
+        if i == 0:
+            # the tail beyond r: r + e, e exponential with rate r, accepted with
+            # probability e^(−e²/2) (Marsaglia 1964)
+            while True:
+                w1, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
+                w2, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
+                e = -math.log(1.0 - unit(w1)) / ZIG_R
+                y = -math.log(1.0 - unit(w2))
+                if y + y > e * e:
+                    x = ZIG_R + e
+                    return (-x if neg else x), s0, s1, s2, s3
+        # the wedge: a height uniform across the layer, under the curve?
+        w1, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
+        y = ZIG_F[i] + unit(w1) * (ZIG_F[i + 1] - ZIG_F[i])
+        if y < math.exp(-0.5 * x * x):
+            return (-x if neg else x), s0, s1, s2, s3
+        w, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
+
+
+@njit(**_FLAGS)
+def normal(w, s0, s1, s2, s3):
+    """A standard normal from word w (and, rarely, further words): (normal, state)."""
+    z = normal_fast(w)
+    if z != z:
+        return normal_slow(w, s0, s1, s2, s3)
+    return z, s0, s1, s2, s3
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -97,21 +194,16 @@ def fill_raw(state, kind, out):
     """Fill ``out`` with the stream's next ``len(out)`` raw numbers; advance ``state``.
 
     ``state``: uint64[4] (updated). ``kind``: 0 zeros (no words used), 1 normals,
-    2 uniforms. Normals start a fresh pair at every call: call with even lengths
-    (the drivers do) to keep a stream identical to the lane kernel's.
+    2 uniforms.
     """
     s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
     n = out.shape[0]
     if kind == 0:
         out[:] = 0.0
     elif kind == 1:
-        for i in range(0, n, 2):
-            w_r, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
-            w_a, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
-            z0, z1 = normal_pair(w_r, w_a)
-            out[i] = z0
-            if i + 1 < n:
-                out[i + 1] = z1
+        for i in range(n):
+            w, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
+            out[i], s0, s1, s2, s3 = normal(w, s0, s1, s2, s3)
     else:
         for i in range(n):
             w, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)

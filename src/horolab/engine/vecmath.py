@@ -6,13 +6,11 @@ These versions are straight-line code (range reduction by bit manipulation or
 rounding, then a fixed polynomial, selects instead of branches), so the loop
 becomes SIMD. Accuracy, tested against numpy on dense grids and random points:
 
-* :func:`log_pos` — relative error ≤ 4·10⁻¹⁶ for every positive normal double;
 * :func:`exp_neg` — relative error ≤ 10⁻¹⁵ on [−708, 0], exactly 0 below;
 * :func:`sin_poly` — absolute error ≤ 3·10⁻¹⁶ for |x| ≤ 10 (Cody–Waite reduction
   by π; it degrades like |x|·10⁻¹⁷ for larger arguments);
 * :func:`sin_small` — the same for |x| ≤ 1 without the reduction (fewer operations),
-  and :func:`sin_lane`, which picks one of the two by |x|;
-* :func:`sincos_quarter` — sin and cos on [−π/4, π/4], absolute error ≤ 2·10⁻¹⁶.
+  and :func:`sin_lane`, which picks one of the two by |x|.
 
 Every function is compiled with ``error_model="numpy"`` (no Python-style
 zero-division checks, which would also block vectorisation) and without
@@ -32,15 +30,11 @@ from numba.extending import intrinsic
 
 LN2_HI = 6.93147180369123816490e-01  # ln 2 split for exact k·ln2 (fdlibm)
 LN2_LO = 1.90821492927058770002e-10
-LN2 = math.log(2.0)
-INV_LN2 = 1.0 / LN2
+INV_LN2 = 1.0 / math.log(2.0)
 PI_HI = 3.141592653589793116  # π = PI_HI + PI_LO to ~1e-32
 PI_LO = 1.2246467991473532e-16
 INV_PI = 1.0 / math.pi
-SQRT2 = math.sqrt(2.0)
 ROUND_MAGIC = 1.5 * 2.0**52  # x + this rounds x (|x| < 2⁵¹) to an integer, held in the low bits
-MANTISSA = np.int64((1 << 52) - 1)
-EXP_ONE = np.int64(1023 << 52)
 
 _FLAGS = {"cache": True, "nogil": True, "inline": "always", "error_model": "numpy"}
 
@@ -63,18 +57,6 @@ def float_of(typingctx, x):
 
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.DoubleType())
-
-    return sig, codegen
-
-
-@intrinsic
-def sqrt(typingctx, x):
-    """√x as LLVM's sqrt intrinsic (``math.sqrt`` becomes a C call that blocks SIMD)."""
-    sig = types.float64(types.float64)
-
-    def codegen(context, builder, signature, args):
-        fn = builder.module.declare_intrinsic("llvm.sqrt", [ir.DoubleType()])
-        return builder.call(fn, args)
 
     return sig, codegen
 
@@ -123,31 +105,6 @@ def prefer_wide_vectors(typingctx):
         return context.get_dummy_value()
 
     return sig, codegen
-
-
-@njit(**_FLAGS)
-def log_pos(x):
-    """ln x for a positive normal double x (x = 2^e·f, f ∈ [√½, √2), atanh series)."""
-    b = bits_of(x)
-    e = (b >> 52) - 1023
-    f = float_of((b & MANTISSA) | EXP_ONE)  # [1, 2)
-    big = f > SQRT2
-    f = f * 0.5 if big else f
-    e = e + 1 if big else e
-    s = (f - 1.0) / (f + 1.0)  # |s| ≤ 0.1716: 2·atanh(s) converges to 1e-17 by s^21
-    s2 = s * s
-    p = 1.0 / 21.0
-    p = fma(p, s2, 1.0 / 19.0)
-    p = fma(p, s2, 1.0 / 17.0)
-    p = fma(p, s2, 1.0 / 15.0)
-    p = fma(p, s2, 1.0 / 13.0)
-    p = fma(p, s2, 1.0 / 11.0)
-    p = fma(p, s2, 1.0 / 9.0)
-    p = fma(p, s2, 1.0 / 7.0)
-    p = fma(p, s2, 1.0 / 5.0)
-    p = fma(p, s2, 1.0 / 3.0)
-    ef = float(e)
-    return fma(ef, LN2_HI, 2.0 * s + fma(2.0 * s * s2, p, ef * LN2_LO))
 
 
 @njit(**_FLAGS)
@@ -245,27 +202,3 @@ def sin_lane(x):
     """sin x as the lane kernel defines it: :func:`sin_small` where |x| ≤ 1, else
     :func:`sin_poly` (both within 1.5 ulp; this fixes which bits a lane gets)."""
     return sin_small(x) if abs(x) <= SIN_SMALL_MAX else sin_poly(x)
-
-
-@njit(**_FLAGS)
-def sincos_quarter(x):
-    """(sin x, cos x) for |x| ≤ π/4 (Taylor to x^15 and x^16, truncation < 1e-17)."""
-    x2 = x * x
-    s = -1.0 / 1307674368000.0
-    s = fma(s, x2, 1.0 / 6227020800.0)
-    s = fma(s, x2, -1.0 / 39916800.0)
-    s = fma(s, x2, 1.0 / 362880.0)
-    s = fma(s, x2, -1.0 / 5040.0)
-    s = fma(s, x2, 1.0 / 120.0)
-    s = fma(s, x2, -1.0 / 6.0)
-    s = fma(x * x2, s, x)
-    c = 1.0 / 20922789888000.0
-    c = fma(c, x2, -1.0 / 87178291200.0)
-    c = fma(c, x2, 1.0 / 479001600.0)
-    c = fma(c, x2, -1.0 / 3628800.0)
-    c = fma(c, x2, 1.0 / 40320.0)
-    c = fma(c, x2, -1.0 / 720.0)
-    c = fma(c, x2, 1.0 / 24.0)
-    c = fma(c, x2, -0.5)
-    c = fma(x2, c, 1.0)
-    return s, c
