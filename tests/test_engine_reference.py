@@ -115,6 +115,25 @@ def _run_both(clock: Clock, steps: int, seed: int, scheme: str = "verlet"):
     return got_c, got_t, ref_c, ref_t, st
 
 
+def _agree(got: np.ndarray, ref: np.ndarray) -> None:
+    """Agreement to round-off, 10⁻¹² of each quantity's scale.
+
+    The same scheme, rounded differently in the last bit: the lane kernel takes its
+    torques per unit inertia and sums energies without their constant factors. A
+    column's scale is its largest value, so a sum that nearly cancels (a period's
+    noise work) is not held to a relative bound it cannot meet."""
+    assert got.shape == ref.shape
+    if ref.size == 0:
+        return
+    same = got == ref  # the infinities of an empty extreme included
+    ref = np.where(same, 0.0, ref)
+    scale = np.max(np.abs(ref), axis=0)
+    err = np.abs(np.where(same, 0.0, got) - ref)
+    bound = 1e-12 * (np.abs(ref) + scale) + 1e-15
+    worst = np.unravel_index(np.argmax(err / bound), err.shape)
+    assert np.all(err <= bound), (worst, got[worst], ref[worst], bound[worst])
+
+
 @pytest.mark.parametrize(
     "esc", [e for cases in ESCAPEMENT_CASES.values() for e in cases], ids=lambda e: repr(e)
 )
@@ -133,9 +152,8 @@ def test_kernel_equals_reference(esc, noise, scheme):
     got_c, got_t, ref_c, ref_t, _ = _run_both(clock, steps, seed=7, scheme=scheme)
     assert got_c.shape == ref_c.shape and len(ref_c) >= 3
     assert got_t.shape == ref_t.shape
-    # same arithmetic in the same order: agreement to round-off
-    np.testing.assert_allclose(got_c, ref_c, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(got_t, ref_t, rtol=1e-12, atol=1e-15)
+    _agree(got_c, ref_c)
+    _agree(got_t, ref_t)
 
 
 def test_grasshopper_ticks_twice_per_period_on_alternate_sides():
@@ -231,8 +249,8 @@ def test_vector_lanes_equal_reference(esc, alpha0):
         ref_c, ref_t = reference_run(clock, raws[i], alpha0, relay0)
         got_c, got_t = runs[i]
         assert got_c.shape == ref_c.shape and len(ref_c) >= 3 and got_t.shape == ref_t.shape
-        np.testing.assert_allclose(got_c, ref_c, rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(got_t, ref_t, rtol=1e-12, atol=1e-15)
+        _agree(got_c, ref_c)
+        _agree(got_t, ref_t)
         if alpha0 > 1.0:
             assert got_c[:, K.C_AMAX].max() > 1.1 and got_c[:, K.C_AMIN].min() < -1.1
     # the scalar single-lane loop computes the very bits a vector lane does

@@ -201,7 +201,10 @@ def test_ziggurat_layers_have_equal_areas():
 
 
 def _word(layer: int, u: float, negative: bool = False) -> np.uint64:
-    return np.uint64((int(u * 2**52) << 12) | (int(negative) << 11) | layer)
+    """The word of layer and u ∈ [0, 1) (−u if ``negative``): u·2⁵² as a 53-bit two's
+    complement integer above the 11 layer bits."""
+    k = -int(u * 2**52) if negative else int(u * 2**52)
+    return np.uint64(((k & (2**53 - 1)) << 11) | layer)
 
 
 @njit(cache=True)
@@ -228,9 +231,10 @@ def test_ziggurat_fast_path_takes_its_share_of_words():
     p = np.mean(x[1:] / x[:-1])  # the inner box's share of each layer
     assert abs(slow.mean() - (1 - p)) < 4 * math.sqrt(p * (1 - p) / N)
     assert 1 - p == pytest.approx(0.00227, abs=1e-5)
-    # the point: layer from the low bits, sign from bit 11, u from the top 52
+    # the point: layer from the low bits, u from the top 53 (signed)
     w = _word(7, 0.25, negative=True)
     assert _fast(np.array([w]))[0] == -0.25 * x[7]
+    assert _fast(np.array([_word(7, 0.25)]))[0] == 0.25 * x[7]
 
 
 def test_ziggurat_tail_follows_the_normal_tail():

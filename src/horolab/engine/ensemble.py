@@ -283,7 +283,10 @@ def pack_lanes(
         V[ch, list(L.STATE_ROWS), j] = st[list(fields)]
         V[ch, L.R_MARK, j] = st[K.ALPHA]
         damp = 1.0 / (1.0 + c * 0.5 * dt)
-        params = (k, c, inv_i, damp, gamma, dt, 0.5 * dt, esc[1], esc[2], esc[3], *kn.params[:5])
+        # torques per unit inertia: the escapement's p0, and the noise's scale and mean
+        q = kn.params[:5] * np.array([inv_i, 1.0, 1.0, 1.0, inv_i])
+        inertia = cl.pendulum.inertia
+        params = (k, c, inertia, damp, gamma, dt, 0.5 * dt, esc[1] * inv_i, esc[2], esc[3], *q)
         V[ch, list(L.PARAM_ROWS), j] = params
         VR[ch, :4, j] = streams[i]
         if kn.code == 3:

@@ -190,17 +190,18 @@ def crossing(
     a_min,
     in_scale,
     diss_scale,
+    noise_scale,
 ):
     """Record an upward zero crossing in ``cross[m, nc]``; returns the updated accumulators.
 
-    The records' E_in and E_diss are the accumulated ones times ``in_scale`` and
-    ``diss_scale`` (the lane kernel accumulates without the constant factors)."""
+    The records' energies are the accumulated ones times ``in_scale``, ``diss_scale``
+    and ``noise_scale`` (the lane kernel accumulates without the constant factors)."""
     if a0 < 0.0 and a1 >= 0.0:
         th = hermite_root(a0, a1, w0, w1, dt, 0.0)
         cross[m, nc, C_TIME] = (n + th) * dt
         cross[m, nc, C_EIN] = in_scale * (acc_in + th * d_in)
         cross[m, nc, C_EDISS] = diss_scale * (acc_diss + th * d_diss)
-        cross[m, nc, C_ENOISE] = acc_noise + th * d_noise
+        cross[m, nc, C_ENOISE] = noise_scale * (acc_noise + th * d_noise)
         cross[m, nc, C_AMAX] = a_max
         cross[m, nc, C_AMIN] = a_min
         cross[m, nc, C_OMEGA] = hermite_slope(a0, a1, w0, w1, dt, th)

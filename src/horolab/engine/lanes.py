@@ -90,7 +90,7 @@ WIDTH = 32
     R_FLAG,
     R_K,
     R_C,
-    R_INVI,
+    R_INERTIA,
     R_DAMP,
     R_GAMMA,
     R_DT,
@@ -118,16 +118,24 @@ _INLINE = dict(_FLAGS, inline="always")
 
 
 @njit(**_INLINE)
-def step(code, exact, k, c, inv_i, damp, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin0):
+def _drive(code, p0, m, s, xi):
+    """(M_E + ξ)/I: one fused multiply-add for the relay, whose torque is p0·s."""
+    return fma(s, p0, xi) if code == 1 else m + xi
+
+
+@njit(**_INLINE)
+def step(code, exact, k, c, damp, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin0):
     """One Verlet step (kernel docstring): (α1, ω1, relay, sin α1, M_E start, M_E end, ω½).
 
-    ``damp`` = 1/(1 + cΔt/2) (a multiplication instead of the division per step),
-    ``hdt`` = Δt/2. sin α1 is :func:`~horolab.engine.vecmath.sin_lane`; with ``exact``
-    false it is :func:`~horolab.engine.vecmath.sin_small`, the same where |α1| ≤ 1
-    (the vector pass flags the other steps, and the event pass redoes them exactly).
+    Torques come per unit inertia: ``p0`` (the escapement's) and ``xi`` are divided by
+    I, and so are the returned M_E. ``damp`` = 1/(1 + cΔt/2) (a multiplication
+    instead of the division per step), ``hdt`` = Δt/2. sin α1 is
+    :func:`~horolab.engine.vecmath.sin_lane`; with ``exact`` false it is
+    :func:`~horolab.engine.vecmath.sin_small`, the same where |α1| ≤ 1 (the vector
+    pass flags the other steps, and the event pass redoes them exactly).
     """
     m0 = K.escapement_torque(code, p0, p1, p2, a0, w0, s)
-    wh = fma(hdt, fma(-k, sin0, fma(m0 + xi, inv_i, -c * w0)), w0)
+    wh = fma(hdt, fma(-k, sin0, fma(-c, w0, _drive(code, p0, m0, s, xi))), w0)
     a1 = fma(dt, wh, a0)
     if code == 1:
         # the relay s = ±1 flips once α·s reaches α_r: at +α_r going out on the +
@@ -135,7 +143,7 @@ def step(code, exact, k, c, inv_i, damp, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin
         s = -s if s * a1 >= p1 else s
     m1 = K.escapement_torque(code, p0, p1, p2, a1, wh, s)
     sin1 = sin_lane(a1) if exact else sin_small(a1)
-    w1 = fma(hdt, fma(-k, sin1, (m1 + xi) * inv_i), wh) * damp
+    w1 = fma(hdt, fma(-k, sin1, _drive(code, p0, m1, s, xi)), wh) * damp
     return a1, w1, s, sin1, m0, m1, wh
 
 
@@ -268,7 +276,6 @@ def _lane_step(code, exact, c, j, S, odd):
         exact,
         S[ix(c, R_K, j)],
         S[ix(c, R_C, j)],
-        S[ix(c, R_INVI, j)],
         S[ix(c, R_DAMP, j)],
         S[ix(c, R_DT, j)],
         S[ix(c, R_HDT, j)],
@@ -304,10 +311,12 @@ def _dynamics_pass(code, c, width, S, odd):
         # the accumulators hold Σ(M0 + M1)Δα and Σ(ω0 + ω1)Δα, scaled by ½ and ½γ when
         # a record is written (module docstring: energies)
         da = a1 - a0
+        # (adding −0.0 leaves every sum as it is, −0.0 included: the compiler makes
+        # these masked additions)
         if code != 1:
-            S[ix(c, R_EIN, j)] += 0.0 if ev else (m0 + m1) * da
-        S[ix(c, R_EDISS, j)] += 0.0 if ev else (w0 + w1) * da
-        S[ix(c, R_ENOISE, j)] += 0.0 if ev else xi * da
+            S[ix(c, R_EIN, j)] += -0.0 if ev else (m0 + m1) * da
+        S[ix(c, R_EDISS, j)] += -0.0 if ev else (w0 + w1) * da
+        S[ix(c, R_ENOISE, j)] += -0.0 if ev else xi * da
     # a separate integer OR over the flags (inside the loop above, or as an early
     # exit, it would keep the loops from vectorising)
     bits = np.int64(0)
@@ -318,12 +327,33 @@ def _dynamics_pass(code, c, width, S, odd):
 
 @njit(**_FLAGS)
 def _records(
-    code, n, lane, dt, p1, gamma, xi, a0, w0, s0, a1, w1, s1, m0, m1, wh, acc, cross, ticks, nc, nt
+    code,
+    n,
+    lane,
+    dt,
+    p1,
+    gamma,
+    inertia,
+    xi,
+    a0,
+    w0,
+    s0,
+    a1,
+    w1,
+    s1,
+    m0,
+    m1,
+    wh,
+    acc,
+    cross,
+    ticks,
+    nc,
+    nt,
 ):
     """The records of step n of ``lane``, from the step's start and end: a tick, the
     swing's extremes, an upward zero crossing; ``acc`` = [Σ(M0 + M1)Δα, Σ(ω0 + ω1)Δα,
-    E_noise, α_max, α_min] is updated (the energies split at a crossing, and written
-    as E_in = ½·acc[0], E_diss = ½γ·acc[1])."""
+    ΣξΔα, α_max, α_min] (torques per unit inertia) is updated: the energies split at a
+    crossing, and written as E_in = ½I·acc[0], E_diss = ½γ·acc[1], E_noise = I·acc[2]."""
     da = a1 - a0
     d_in = (m0 + m1) * da
     d_diss = (w0 + w1) * da
@@ -368,8 +398,9 @@ def _records(
         d_noise,
         a_max,
         a_min,
-        0.5,
+        0.5 * inertia,
         0.5 * gamma,
+        inertia,
     )
 
 
@@ -414,6 +445,7 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
         S[ix(c, R_DT, j)],
         S[ix(c, R_E1, j)],
         S[ix(c, R_GAMMA, j)],
+        S[ix(c, R_INERTIA, j)],
         xi,
         a0,
         w0,
@@ -446,7 +478,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
     if nc[0] >= cap_c or nt[0] >= cap_t:
         return 0
     acc = np.empty(5)
-    k, cc, inv_i = S[ix(0, R_K, 0)], S[ix(0, R_C, 0)], S[ix(0, R_INVI, 0)]
+    k, cc, inertia = S[ix(0, R_K, 0)], S[ix(0, R_C, 0)], S[ix(0, R_INERTIA, 0)]
     damp, gamma, dt = S[ix(0, R_DAMP, 0)], S[ix(0, R_GAMMA, 0)], S[ix(0, R_DT, 0)]
     hdt, mark = S[ix(0, R_HDT, 0)], S[ix(0, R_MARK, 0)]
     p0, p1, p2 = S[ix(0, R_E0, 0)], S[ix(0, R_E1, 0)], S[ix(0, R_E2, 0)]
@@ -478,7 +510,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
         else:
             xi = 0.0
         a1, w1, s1, sn1, m0, m1, wh = step(
-            code, True, k, cc, inv_i, damp, dt, hdt, p0, p1, p2, xi, a, w, s, sn
+            code, True, k, cc, damp, dt, hdt, p0, p1, p2, xi, a, w, s, sn
         )
         # flagged as the vector pass flags it: its NaN ξ stands for a slow-path normal
         if has_event(code, a, a1, w, w1, s, s1, m0, m1) | (not abs(a1) <= SIN_SMALL_MAX) | slow:
@@ -492,6 +524,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
                 dt,
                 p1,
                 gamma,
+                inertia,
                 xi,
                 a,
                 w,

@@ -12,9 +12,10 @@ The stream of one clock, word by word (``w_0, w_1, …`` = successive outputs):
 * **uniforms** (Maxwell–Boltzmann, gas table): ``u_i = (w_i >> 11)·2⁻⁵³`` ∈ [0, 1);
 * **normals**, by the ziggurat method (Marsaglia & Tsang 2000, in the form of Doornik
   2005) with ``ZIG_LAYERS`` = 2048 layers of equal area under e^(−x²/2): a word gives
-  the layer ``i = w & 2047``, the sign (bit 11) and ``u = (w >> 12)·2⁻⁵²`` ∈ [0, 1);
-  ``x = u·X[i]`` is the normal whenever ``x < X[i+1]`` (99.77 % of words: a table
-  look-up and a multiplication, no transcendental function). Otherwise
+  the layer ``i = w & 2047`` and, from its top 53 bits read as a signed integer,
+  ``u = (w >> 11)·2⁻⁵²`` ∈ [−1, 1); ``x = u·X[i]`` is the normal whenever
+  ``|x| < X[i+1]`` (99.77 % of words: a table look-up and a multiplication, no
+  transcendental function). Otherwise
   (:func:`normal_slow`) the point is tested against the curve with a further word
   (the wedge), or, in the base layer, a value is drawn from the tail beyond
   ``r = X[1]`` ≈ 4.22 by Marsaglia's exponential method; a rejected point starts
@@ -44,8 +45,6 @@ _U23 = np.uint64(23)
 _U41 = np.uint64(41)
 _U45 = np.uint64(45)
 _U19 = np.uint64(19)
-_ZERO_U = np.uint64(0)
-_ONE_U = np.uint64(1)
 
 _FLAGS = {"cache": True, "nogil": True, "inline": "always", "error_model": "numpy"}
 
@@ -131,26 +130,23 @@ ZIG_LAYERS = 2048
 ZIG_R = 4.216370409511898
 ZIG_X, ZIG_F = ziggurat_tables(ZIG_LAYERS, ZIG_R)
 _ZIG_MASK = np.uint64(ZIG_LAYERS - 1)
-_U12 = np.uint64(12)
+_I11 = np.int64(11)
 TWO_M52 = 2.0**-52
 
 
 @njit(**_FLAGS)
 def _zig_point(w):
-    """(layer, x = u·X[layer] ≥ 0, negative?) of a word."""
+    """(layer, x = u·X[layer]) of a word, u ∈ [−1, 1) from its top 53 bits."""
     i = np.int64(w & _ZIG_MASK)
-    x = float(np.int64(w >> _U12)) * TWO_M52 * ZIG_X[i]
-    neg = ((w >> _U11) & _ONE_U) != _ZERO_U
-    return i, x, neg
+    return i, float(np.int64(w) >> _I11) * TWO_M52 * ZIG_X[i]
 
 
 @njit(**_FLAGS)
 def normal_fast(w):
     """The ziggurat's first test, as straight-line code (vectorisable): the standard
     normal of word w, or NaN where the point falls outside the layer's inner box."""
-    i, x, neg = _zig_point(w)
-    x = x if x < ZIG_X[i + 1] else np.nan
-    return -x if neg else x
+    i, x = _zig_point(w)
+    return x if abs(x) < ZIG_X[i + 1] else np.nan
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -158,9 +154,9 @@ def normal_slow(w, s0, s1, s2, s3):
     """The whole ziggurat draw from word w, taking further words from the generator
     (s0..s3) where the first test fails: (normal, new state)."""
     while True:
-        i, x, neg = _zig_point(w)
-        if x < ZIG_X[i + 1]:
-            return (-x if neg else x), s0, s1, s2, s3
+        i, x = _zig_point(w)
+        if abs(x) < ZIG_X[i + 1]:
+            return x, s0, s1, s2, s3
         if i == 0:
             # the tail beyond r: r + e, e exponential with rate r, accepted with
             # probability e^(−e²/2) (Marsaglia 1964)
@@ -170,13 +166,12 @@ def normal_slow(w, s0, s1, s2, s3):
                 e = -math.log(1.0 - unit(w1)) / ZIG_R
                 y = -math.log(1.0 - unit(w2))
                 if y + y > e * e:
-                    x = ZIG_R + e
-                    return (-x if neg else x), s0, s1, s2, s3
+                    return (-ZIG_R - e if x < 0.0 else ZIG_R + e), s0, s1, s2, s3
         # the wedge: a height uniform across the layer, under the curve?
         w1, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
         y = ZIG_F[i] + unit(w1) * (ZIG_F[i + 1] - ZIG_F[i])
         if y < math.exp(-0.5 * x * x):
-            return (-x if neg else x), s0, s1, s2, s3
+            return x, s0, s1, s2, s3
         w, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
 
 
