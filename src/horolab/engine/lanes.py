@@ -75,15 +75,17 @@ WIDTH = 32
     R_OMEGA,
     R_RELAY,
     R_SIN,
+    R_EDISS,
+    R_ENOISE,
     _R_ALPHA1,
     _R_OMEGA1,
     _R_RELAY1,
     _R_SIN1,
+    _R_EDISS1,
+    _R_ENOISE1,
     R_XI,
     _R_XI1,
     R_EIN,
-    R_EDISS,
-    R_ENOISE,
     R_AMAX,
     R_AMIN,
     R_MARK,
@@ -103,12 +105,13 @@ WIDTH = 32
     R_N2,
     R_N3,
     R_N4,
-) = range(32)
-ROWS = 32
-#: the state (α, ω, relay, sin α) is double-buffered: step n reads the set at
-#: ``(n & 1)·SET`` and writes the other, so the start of a flagged step is still there
-#: for the event pass; ξ of an even step is in R_XI, of an odd one in R_XI + 1
-SET = 4
+) = range(34)
+ROWS = 34
+#: the state (α, ω, relay, sin α and the damping and noise sums) is double-buffered:
+#: step n reads the set at ``(n & 1)·SET`` and writes the other, so the start of a
+#: flagged step is still there for the event pass; ξ of an even step is in R_XI, of an
+#: odd one in R_XI + 1
+SET = 6
 #: the rows of the state the driver sets, and of the parameters (the last rows), in order
 STATE_ROWS = (R_ALPHA, R_OMEGA, R_RELAY, R_SIN, R_EIN, R_EDISS, R_ENOISE, R_AMAX, R_AMIN)
 PARAM_ROWS = tuple(range(R_K, ROWS))
@@ -307,16 +310,15 @@ def _dynamics_pass(code, c, width, S, odd):
         S[ix(c, R_OMEGA + b1, j)] = w1
         S[ix(c, R_RELAY + b1, j)] = s1
         S[ix(c, R_SIN + b1, j)] = sin1
-        # a flagged step's energies are booked by the event pass (split at a crossing);
-        # the accumulators hold Σ(M0 + M1)Δα and Σ(ω0 + ω1)Δα, scaled by ½ and ½γ when
-        # a record is written (module docstring: energies)
+        # the energy sums (module docstring: energies); a flagged step's are written
+        # again by the event pass, from the start set (split at a crossing)
         da = a1 - a0
-        # (adding −0.0 leaves every sum as it is, −0.0 included: the compiler makes
-        # these masked additions)
+        b0 = odd * SET
+        S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + b0, j)] + (w0 + w1) * da
+        S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + b0, j)] + xi * da
         if code != 1:
+            # adding −0.0 leaves a sum as it is (−0.0 included), as no addition would
             S[ix(c, R_EIN, j)] += -0.0 if ev else (m0 + m1) * da
-        S[ix(c, R_EDISS, j)] += -0.0 if ev else (w0 + w1) * da
-        S[ix(c, R_ENOISE, j)] += -0.0 if ev else xi * da
     # a separate integer OR over the flags (inside the loop above, or as an early
     # exit, it would keep the loops from vectorising)
     bits = np.int64(0)
@@ -433,8 +435,8 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
     S[ix(c, R_SIN + b1, j)] = sin1
     acc[0] = _book_run(code, m0, a0, S[ix(c, R_MARK, j)], S[ix(c, R_EIN, j)])
     S[ix(c, R_MARK, j)] = a1
-    acc[1] = S[ix(c, R_EDISS, j)]
-    acc[2] = S[ix(c, R_ENOISE, j)]
+    acc[1] = S[ix(c, R_EDISS + odd * SET, j)]
+    acc[2] = S[ix(c, R_ENOISE + odd * SET, j)]
     acc[3] = S[ix(c, R_AMAX, j)]
     acc[4] = S[ix(c, R_AMIN, j)]
     lane = c * WIDTH + j
@@ -463,8 +465,8 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
         nt,
     )
     S[ix(c, R_EIN, j)] = acc[0]
-    S[ix(c, R_EDISS, j)] = acc[1]
-    S[ix(c, R_ENOISE, j)] = acc[2]
+    S[ix(c, R_EDISS + b1, j)] = acc[1]
+    S[ix(c, R_ENOISE + b1, j)] = acc[2]
     S[ix(c, R_AMAX, j)] = acc[3]
     S[ix(c, R_AMIN, j)] = acc[4]
 
@@ -491,7 +493,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
         S[ix(0, R_RELAY + b, 0)],
         S[ix(0, R_SIN + b, 0)],
     )
-    e_in, e_diss, e_noise = S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)]
+    e_in, e_diss, e_noise = S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS + b, 0)], S[ix(0, R_ENOISE + b, 0)]
     r0, r1, r2, r3 = RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)]
     done = n_steps
     for i in range(n_steps):
@@ -556,7 +558,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
     b = ((step0 + done) & 1) * SET
     S[ix(0, R_ALPHA + b, 0)], S[ix(0, R_OMEGA + b, 0)] = a, w
     S[ix(0, R_RELAY + b, 0)], S[ix(0, R_SIN + b, 0)] = s, sn
-    S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS, 0)], S[ix(0, R_ENOISE, 0)] = e_in, e_diss, e_noise
+    S[ix(0, R_EIN, 0)], S[ix(0, R_EDISS + b, 0)], S[ix(0, R_ENOISE + b, 0)] = e_in, e_diss, e_noise
     S[ix(0, R_MARK, 0)] = mark
     RS[wx(0, 0, 0)], RS[wx(0, 1, 0)], RS[wx(0, 2, 0)], RS[wx(0, 3, 0)] = r0, r1, r2, r3
     return done

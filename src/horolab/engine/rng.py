@@ -129,16 +129,17 @@ ZIG_LAYERS = 2048
 #: does not run the bisection)
 ZIG_R = 4.216370409511898
 ZIG_X, ZIG_F = ziggurat_tables(ZIG_LAYERS, ZIG_R)
+#: X·2⁻⁵²: u·X[i] as (the word's integer)·XS[i], the same product (a power of two)
+_ZIG_XS = ZIG_X * 2.0**-52
 _ZIG_MASK = np.uint64(ZIG_LAYERS - 1)
 _I11 = np.int64(11)
-TWO_M52 = 2.0**-52
 
 
 @njit(**_FLAGS)
 def _zig_point(w):
     """(layer, x = u·X[layer]) of a word, u ∈ [−1, 1) from its top 53 bits."""
     i = np.int64(w & _ZIG_MASK)
-    return i, float(np.int64(w) >> _I11) * TWO_M52 * ZIG_X[i]
+    return i, float(np.int64(w) >> _I11) * _ZIG_XS[i]
 
 
 @njit(**_FLAGS)
