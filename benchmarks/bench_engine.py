@@ -95,7 +95,7 @@ def run() -> list[dict]:
             "speed-up": ns_ref / ns_kernel,
         },
         {
-            "what": "the clock's stream alone (xoshiro256++ + Box–Muller), into blocks",
+            "what": "the clock's stream alone (xoshiro256++ + ziggurat), into blocks",
             "steps": n_draws,
             "ns/step": t_noise / n_draws * 1e9,
             "Msteps/s": n_draws / t_noise / 1e6,

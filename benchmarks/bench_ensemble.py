@@ -63,7 +63,7 @@ def fig5(
     )
 
 
-def _kernel_only(clock, m: int, steps: int, repeats: int = 3) -> float:
+def _kernel_only(clock, m: int, steps: int, repeats: int = 5) -> float:
     """Wall seconds of the lane kernel alone for m copies of ``clock`` (own streams):
     the best of ``repeats`` runs of ``steps`` steps, one after the other."""
     from horolab.engine import kernel as K
@@ -88,7 +88,7 @@ def _kernel_only(clock, m: int, steps: int, repeats: int = 3) -> float:
     args = (bounds, active, 1, kn.code, kn.raw, widths, done)
     L.integrate_groups(*args, 16, S, RS, table, cross, ticks, nc, nt)
     best = math.inf
-    for _ in range(repeats):  # the best of a few: this machine's speed wanders by ±10 %
+    for _ in range(repeats):  # the best of a few: this machine's speed wanders (core 2 most)
         nc[:] = 0
         nt[:] = 0
         t0 = time.perf_counter()
@@ -106,7 +106,7 @@ def ensemble_section() -> dict:
     jit_naive = time.perf_counter() - t0
     n = 5_000_000
     best = math.inf
-    for _ in range(3):  # the best of three, as for the kernel
+    for _ in range(3):  # the best of three (the kernel rows: of five, being shorter)
         t0 = time.perf_counter()
         naive_loop(n, k, c, inv_i, 2e-5, 0.002, 0.05, 1e-3, 0.17, 0.0)
         best = min(best, time.perf_counter() - t0)

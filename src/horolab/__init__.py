@@ -5,7 +5,7 @@ The public API: build a :class:`Clock` from the model dataclasses (SI units) and
 (TOML sections), :func:`load_preset` gives the built-in ones.
 """
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 from .config import apply_set, clock_from_config, clock_to_config, load_preset  # noqa: E402
 from .model import (  # noqa: E402

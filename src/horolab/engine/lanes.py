@@ -1,15 +1,16 @@
 """The ensemble kernel of the fixed-step scheme: many clocks per step, SIMD across clocks.
 
-Every clock ("lane") of a group takes the same step at the same time. One step of
-the group is two loops over its lanes, each straight-line code that LLVM turns
-into vector instructions, and a rare third:
+The clocks ("lanes") of a chunk take the same step at the same time; a chunk takes a
+block of up to ``BLOCK`` steps while its rows are in the L1 cache, then the next chunk
+takes the same block. One step of a chunk is two loops over its lanes, each
+straight-line code that LLVM turns into vector instructions, and a rare third:
 
 1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
    word, which the noise model turns into the torque ξ; a normal is the ziggurat's
    fast path, or NaN where the word needs the slow path (0.23 % of words), which
    then flags the step;
 2. **dynamics**: the velocity-Verlet step of :mod:`horolab.engine.kernel` (the same
-   scheme; :func:`horolab.engine.vecmath.sin_poly` for sin α, explicit fused
+   scheme; :func:`horolab.engine.vecmath.sin_small` for sin α, explicit fused
    multiply-adds, 1/(1 + cΔt/2) as a factor, selects for the escapement), the energy
    accumulators, and an *event flag*: a zero crossing, a turning point or an
    escapement switch may have happened in this step;
@@ -69,6 +70,9 @@ from .vecmath import SIN_SMALL_MAX, bits_of, exp_neg, fma, prefer_wide_vectors, 
 VECTOR = 8
 #: lanes per chunk (a multiple of VECTOR)
 WIDTH = 32
+#: steps a chunk takes before the next chunk's turn (at most; fewer when a record
+#: buffer is nearly full)
+BLOCK = 256
 # rows of S: state, per-step scratch, event flag, parameters
 (
     R_ALPHA,
@@ -572,31 +576,36 @@ def _run(
         return _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
     acc = np.empty(5)
     cap_c, cap_t = cross.shape[1], ticks.shape[1]
-    for lane in range(c_lo * WIDTH, c_hi * WIDTH):
-        if nc[lane] >= cap_c or nt[lane] >= cap_t:
-            return 0
-    for i in range(n_steps):
-        n = step0 + i
-        full = False
+    done = 0
+    while done < n_steps:
+        # a step writes at most one crossing and one tick per lane: a block no longer
+        # than the room left in every buffer cannot overflow one
+        room = BLOCK
+        for lane in range(c_lo * WIDTH, c_hi * WIDTH):
+            room = min(room, cap_c - nc[lane], cap_t - nt[lane])
+        if room <= 0:
+            return done
+        steps = min(room, n_steps - done)
+        # chunk by chunk through the block: one chunk's rows stay in the L1 cache for
+        # all its steps (the lanes are independent, so the order does not matter)
         for c in range(c_lo, c_hi):
             # the lanes of this chunk: a run-time trip count (a constant WIDTH would be
             # unrolled into scalar code before the loop vectoriser saw it)
             width = widths[c]
-            # the parity as a literal in each branch: constant row offsets in the loops
-            if (n & 1) == 0:
-                _noise_pass(ncode, raw_kind, 0, c, width, S, RS, table)
-                hit = _dynamics_pass(code, c, width, S, 0)
-            else:
-                _noise_pass(ncode, raw_kind, 1, c, width, S, RS, table)
-                hit = _dynamics_pass(code, c, width, S, 1)
-            if hit:
-                for j in range(width):
-                    if S[ix(c, R_FLAG, j)] != 0.0:
-                        _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc)
-                        lane = c * WIDTH + j
-                        full |= nc[lane] >= cap_c or nt[lane] >= cap_t
-        if full:
-            return i + 1
+            for i in range(steps):
+                n = step0 + done + i
+                # the parity as a literal in each branch: constant row offsets in the loops
+                if (n & 1) == 0:
+                    _noise_pass(ncode, raw_kind, 0, c, width, S, RS, table)
+                    hit = _dynamics_pass(code, c, width, S, 0)
+                else:
+                    _noise_pass(ncode, raw_kind, 1, c, width, S, RS, table)
+                    hit = _dynamics_pass(code, c, width, S, 1)
+                if hit:
+                    for j in range(width):
+                        if S[ix(c, R_FLAG, j)] != 0.0:
+                            _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc)
+        done += steps
     return n_steps
 
 
@@ -607,8 +616,11 @@ def integrate_lanes(
     """Advance the lanes of chunks ``c_lo:c_hi`` (``widths[c]`` lanes in chunk c) by ``n_steps``
     steps from step ``step0``; return the steps done.
 
-    Stops after the step that fills some lane's crossing or tick buffer (the caller
-    empties the buffers, resetting the counts ``nc``/``nt``, and calls again).
+    Stops once some lane's crossing or tick buffer is full (the caller empties the
+    buffers, resetting the counts ``nc``/``nt``, and calls again): the lanes go in
+    blocks of at most ``BLOCK`` steps, none longer than the room left in any buffer,
+    and a full buffer ends the call at the end of its block (one clock alone: at the
+    step that fills it).
     ``raw_kind``: 0 none, 1 normals, 2 uniforms (``ncode``, the noise code, says what
     they become; ``table`` has at least one entry). ``step0`` is the lanes' step
     count, the same for all of them (its parity picks the state set).
