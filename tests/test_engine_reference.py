@@ -183,6 +183,46 @@ def test_results_do_not_depend_on_chunking():
         np.testing.assert_array_equal(a.ticks[name], b.ticks[name])
 
 
+def test_lanes_with_small_record_buffers_lose_and_repeat_nothing():
+    """Buffers of two crossings and three ticks, emptied after every call: each call
+    ends once a buffer is full (its blocks never overfill one), and the records are
+    those of one call with room for all."""
+    clock = Clock(
+        Pendulum(length_m=0.25, quality_factor=50.0),
+        GrasshopperEscapement(0.01, 0.1),
+        WhiteNoise(std_Nm=0.05),
+        Integration(dt_s=1e-3),
+    )
+    m, steps = 40, 20_000
+    whole, _ = lanes_run(clock, list(range(m)), steps)
+    kn = kernel_args(clock)[6]
+    streams = [seed_state(np.random.default_rng(s)) for s in range(m)]
+    S, RS, table = pack_lanes([clock] * m, [0.3] * m, streams)
+    n_chunks = S.shape[0] // (L.ROWS * L.WIDTH)
+    lanes = n_chunks * L.WIDTH
+    cross = np.empty((lanes, 2, K.C_COLS))
+    ticks = np.empty((lanes, 3, 2))
+    nc = np.zeros(lanes, dtype=np.int64)
+    nt = np.zeros(lanes, dtype=np.int64)
+    widths = np.array([min(L.WIDTH, m - c * L.WIDTH) for c in range(n_chunks)])
+    got_c = [[] for _ in range(m)]
+    got_t = [[] for _ in range(m)]
+    done, calls = 0, 0
+    while done < steps:
+        args = (1, kn.code, kn.raw, widths, 0, n_chunks, done, steps - done)
+        done += L.integrate_lanes(*args, S, RS, table, cross, ticks, nc, nt)
+        calls += 1
+        for i in range(m):
+            got_c[i].extend(cross[i, : nc[i]].copy())
+            got_t[i].extend(ticks[i, : nt[i]].copy())
+        nc[:] = 0
+        nt[:] = 0
+    assert done == steps and calls > 10
+    for i in range(m):
+        np.testing.assert_array_equal(np.array(got_c[i]), whole[i][0])
+        np.testing.assert_array_equal(np.array(got_t[i]), whole[i][1])
+
+
 def test_seed_reproduces_and_distinguishes():
     clock = Clock(
         Pendulum(quality_factor=200.0),
