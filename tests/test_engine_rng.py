@@ -15,7 +15,7 @@ import pytest
 from numba import njit
 from scipy import stats
 
-from horolab.engine import rng as R
+from horolab.engine import ziggurat as Z
 from horolab.engine.rng import fill_raw, next_word, seed_state
 from horolab.engine.vecmath import (
     exp_neg,
@@ -155,8 +155,8 @@ def test_normals_have_gaussian_moments_tails_and_shape():
         assert abs(count - N * p) < 4 * math.sqrt(N * p * (1 - p)), k
     assert stats.kstest(z[: 1 << 20], "norm").pvalue > 1e-3
     # beyond the base edge r every value comes from the tail method
-    p = math.erfc(R.ZIG_R / math.sqrt(2))
-    count = np.count_nonzero(np.abs(z) > R.ZIG_R)
+    p = math.erfc(Z.ZIG_R / math.sqrt(2))
+    count = np.count_nonzero(np.abs(z) > Z.ZIG_R)
     assert abs(count - N * p) < 4 * math.sqrt(N * p)
     # the density, bin by bin, wedges included (0.05σ bins over ±4σ: χ² against the
     # normal's bin probabilities)
@@ -185,33 +185,44 @@ def test_uniforms_are_uniform_on_the_unit_interval():
     assert abs(np.corrcoef(u[:-1], u[1:])[0, 1]) < 4 / math.sqrt(N)
 
 
-def test_ziggurat_layers_have_equal_areas():
-    n, x, f = R.ZIG_LAYERS, R.ZIG_X, R.ZIG_F
-    assert R.ziggurat_base(n) == R.ZIG_R == x[1]
-    assert np.all(np.diff(x) < 0) and x[n] == 0.0 and f[n] == 1.0 and f[0] == 0.0
-    np.testing.assert_allclose(f[1:], np.exp(-0.5 * x[1:] ** 2), rtol=1e-15)
-    v = R.ZIG_R * math.exp(-0.5 * R.ZIG_R**2) + R._tail_area(R.ZIG_R)
-    assert x[0] * f[1] == pytest.approx(v, rel=1e-15)  # the base layer as one box
-    areas = x[1:n] * (f[2:] - f[1:n])
-    np.testing.assert_allclose(areas, v, rtol=2e-12)
+def test_ziggurat_boxes_have_equal_areas_and_cover_the_curve():
+    n, x, w, f, area = Z.ZIG_LAYERS, Z.ZIG_X, Z.ZIG_W, Z.ZIG_F, Z.ZIG_AREA
+    assert Z.ziggurat_base(n) == Z.ZIG_R == x[1] == w[0]
+    # the base box: the rectangle under the curve to r and the tail, as one box
+    assert f[0] == 0.0 and f[1] == math.exp(-0.5 * Z.ZIG_R**2)
+    assert x[0] * f[1] == area >= Z.ZIG_R * f[1] + Z.tail_area(Z.ZIG_R)
+    np.testing.assert_allclose(x[1:] * (f[2:] - f[1:n]), area, rtol=2e-12)
+    # box i ≥ 1 is wide enough for the curve at its foot; its inner width is under the
+    # curve at its top; the top box reaches f = 1
+    assert np.all(np.exp(-0.5 * x[1:] ** 2) <= f[1:n])
+    inner = f[2:] < 1.0
+    assert np.all(np.exp(-0.5 * w[1:][inner] ** 2) >= f[2:][inner])
+    assert f[n - 1] < 1.0 <= f[n] < 1.0 + 1e-4 and w[n - 1] == 0.0
+    # each entry packs X_i·2^(B−63) and W_i, whose bits beyond the top 32 are zero
+    v = Z.ZIG_T.view(np.uint64)
+    hi = (v >> np.uint64(32)) << np.uint64(32)
+    np.testing.assert_array_equal(hi.view(np.float64), x * 2.0 ** (Z.ZIG_BITS - 63))
+    np.testing.assert_array_equal((v << np.uint64(32)).view(np.float64), w)
     # the tail's area, from scipy against our erfc form
-    assert R._tail_area(R.ZIG_R) == pytest.approx(
-        math.sqrt(2 * math.pi) * stats.norm.sf(R.ZIG_R), rel=1e-13
+    assert Z.tail_area(Z.ZIG_R) == pytest.approx(
+        math.sqrt(2 * math.pi) * stats.norm.sf(Z.ZIG_R), rel=1e-13
     )
 
 
 def _word(layer: int, u: float, negative: bool = False) -> np.uint64:
-    """The word of layer and u ∈ [0, 1) (−u if ``negative``): u·2⁵² as a 53-bit two's
-    complement integer above the 11 layer bits."""
-    k = -int(u * 2**52) if negative else int(u * 2**52)
-    return np.uint64(((k & (2**53 - 1)) << 11) | layer)
+    """The word of box ``layer`` and u ∈ [0, 1) (−u if ``negative``): u·2^(63−B) as a
+    (64 − B)-bit two's complement integer above the B box bits."""
+    b = Z.ZIG_BITS
+    k = int(u * 2 ** (63 - b))
+    k = -k if negative else k
+    return np.uint64(((k & (2 ** (64 - b) - 1)) << b) | layer)
 
 
 @njit(cache=True)
 def _fast(words):
     out = np.empty(words.shape[0])
     for i in range(words.shape[0]):
-        out[i] = R.normal_fast(words[i])
+        out[i] = Z.normal_fast(words[i])
     return out
 
 
@@ -219,7 +230,7 @@ def _fast(words):
 def _slow_from(w, states):
     out = np.empty(states.shape[0])
     for i in range(states.shape[0]):
-        out[i] = R.normal_slow(w, states[i, 0], states[i, 1], states[i, 2], states[i, 3])[0]
+        out[i] = Z.normal_slow(w, states[i, 0], states[i, 1], states[i, 2], states[i, 3])[0]
     return out
 
 
@@ -227,33 +238,39 @@ def test_ziggurat_fast_path_takes_its_share_of_words():
     words = _words(seed_state(np.random.default_rng(3)), N)
     z = _fast(words)
     slow = np.isnan(z)
-    x = R.ZIG_X
-    p = np.mean(x[1:] / x[:-1])  # the inner box's share of each layer
+    x = Z.ZIG_X
+    p = np.mean(Z.ZIG_W / x)  # the inner width's share of each box
     assert abs(slow.mean() - (1 - p)) < 4 * math.sqrt(p * (1 - p) / N)
-    assert 1 - p == pytest.approx(0.00227, abs=1e-5)
-    # the point: layer from the low bits, u from the top 53 (signed)
+    assert 1 - p == pytest.approx(0.0012, abs=1e-5)
+    # the point: box from the low bits, u from the top ones (signed)
     w = _word(7, 0.25, negative=True)
     assert _fast(np.array([w]))[0] == -0.25 * x[7]
     assert _fast(np.array([_word(7, 0.25)]))[0] == 0.25 * x[7]
 
 
 def test_ziggurat_tail_follows_the_normal_tail():
-    """A base-layer word outside its box gives a value beyond r, distributed as the
-    normal's tail there."""
+    """A base-box word beyond r stands for the tail with probability tail(r)/((X_0 −
+    r)·f(r)), and gives a value distributed as the normal's tail beyond r; otherwise a
+    new draw starts (beyond r only with probability 10⁻⁵)."""
     states = np.stack([seed_state(np.random.default_rng(s)) for s in range(20_000)])
     z = _slow_from(_word(0, 0.999), states)
-    assert np.all(z > R.ZIG_R)
-    tail = stats.norm.sf(R.ZIG_R)
-    assert stats.kstest(z, lambda t: 1 - stats.norm.sf(t) / tail).pvalue > 1e-3
-    assert np.all(_slow_from(_word(0, 0.999, negative=True), states[:100]) < -R.ZIG_R)
+    beyond = z > Z.ZIG_R
+    p = Z.ZIG_TAIL / Z.ZIG_TAIL_BOX
+    assert abs(beyond.mean() - p) < 4 * math.sqrt(p * (1 - p) / len(z))
+    tail = stats.norm.sf(Z.ZIG_R)
+    assert stats.kstest(z[beyond], lambda t: 1 - stats.norm.sf(t) / tail).pvalue > 1e-3
+    neg = _slow_from(_word(0, 0.999, negative=True), states[:1000])
+    assert np.mean(neg < -Z.ZIG_R) == pytest.approx(p, abs=0.06)
 
 
-@pytest.mark.parametrize("layer", [1, 300, 2046])
+@pytest.mark.parametrize("layer", [1, 300, 4094, 4095])
 def test_ziggurat_wedge_accepts_under_the_curve(layer):
-    """A word in a layer's wedge is kept with probability (f(x) − f(X[i]))/(f(X[i+1]) −
-    f(X[i])); otherwise a new draw starts (which gives exactly x again with probability 0)."""
-    x, f = R.ZIG_X, R.ZIG_F
-    u = int(0.5 * (1 + x[layer + 1] / x[layer]) * 2**52) * 2.0**-52  # halfway across
+    """A word in a box's wedge is kept with probability (f(x) − F_i)/(F_{i+1} − F_i);
+    otherwise a new draw starts (which gives exactly x again with probability 0). The
+    top box (4095) is all wedge, and reaches above f = 1."""
+    x, w, f = Z.ZIG_X, Z.ZIG_W, Z.ZIG_F
+    scale = 2 ** (63 - Z.ZIG_BITS)
+    u = int(0.5 * (1 + w[layer] / x[layer]) * scale) / scale  # halfway across the wedge
     point = u * x[layer]
     states = np.stack([seed_state(np.random.default_rng(s)) for s in range(20_000)])
     z = _slow_from(_word(layer, u), states)

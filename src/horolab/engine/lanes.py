@@ -7,7 +7,7 @@ straight-line code that LLVM turns into vector instructions, and a rare third:
 
 1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
    word, which the noise model turns into the torque ξ; a normal is the ziggurat's
-   fast path, or NaN where the word needs the slow path (0.23 % of words), which
+   fast path, or NaN where the word needs the slow path (0.12 % of words), which
    then flags the step;
 2. **dynamics**: the velocity-Verlet step of :mod:`horolab.engine.kernel` (the same
    scheme; :func:`horolab.engine.vecmath.sin_small` for sin α, explicit fused
