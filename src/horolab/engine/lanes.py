@@ -183,7 +183,7 @@ _URSW = np.uint64(RS_WORDS)
 
 
 @njit(**_INLINE)
-def has_event(code, a0, a1, w0, w1, s0, s1, m0, m1):
+def has_event(code, p1, a0, a1, w0, w1, s0, m0, m1):
     """Whether the step (α0, ω0) → (α1, ω1) may hold a record: an upward zero crossing,
     a turning point, or a switch of the escapement torque (a tick).
 
@@ -193,7 +193,8 @@ def has_event(code, a0, a1, w0, w1, s0, s1, m0, m1):
     """
     ev = min(a0 * a1, w0 * w1) <= 0.0
     if code == 1:
-        return ev | (s1 != s0)
+        # the relay flips: :func:`step`'s own test (the compiler computes it once)
+        return ev | (s0 * a1 >= p1)
     return ev | (m0 != m1)
 
 
@@ -308,7 +309,9 @@ def _dynamics_pass(code, c, width, S, odd):
         a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, _ = _lane_step(code, False, c, j, S, odd)
         # a step leaving |α| ≤ 1 is flagged too (the event pass redoes it with sin_lane),
         # and so is a NaN ξ, which makes α1 NaN (a normal for the slow path)
-        ev = has_event(code, a0, a1, w0, w1, s0, s1, m0, m1) | (not abs(a1) <= SIN_SMALL_MAX)
+        ev = has_event(code, S[ix(c, R_E1, j)], a0, a1, w0, w1, s0, m0, m1) | (
+            not abs(a1) <= SIN_SMALL_MAX
+        )
         S[ix(c, R_FLAG, j)] = 1.0 if ev else 0.0
         S[ix(c, R_ALPHA + b1, j)] = a1
         S[ix(c, R_OMEGA + b1, j)] = w1
@@ -519,7 +522,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
             code, True, k, cc, damp, dt, hdt, p0, p1, p2, xi, a, w, s, sn
         )
         # flagged as the vector pass flags it: its NaN ξ stands for a slow-path normal
-        if has_event(code, a, a1, w, w1, s, s1, m0, m1) | (not abs(a1) <= SIN_SMALL_MAX) | slow:
+        if has_event(code, p1, a, a1, w, w1, s, m0, m1) | (not abs(a1) <= SIN_SMALL_MAX) | slow:
             acc[0], acc[1], acc[2] = _book_run(code, m0, a, mark, e_in), e_diss, e_noise
             mark = a1
             acc[3], acc[4] = S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)]

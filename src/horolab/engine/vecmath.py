@@ -187,14 +187,14 @@ SIN_SMALL_MAX = 1.0
 
 @njit(**_FLAGS)
 def sin_small(x):
-    """sin x for |x| ≤ SIN_SMALL_MAX = 1 (57°): the series to x^19 (truncation
-    < 2·10⁻²⁰), with no range reduction.
+    """sin x for |x| ≤ SIN_SMALL_MAX = 1 (57°): the series to x^17 (truncation
+    < 1/19! = 8·10⁻¹⁸, a tenth of the last bit), with no range reduction.
 
     A clock's pendulum swings far inside this range; the lane kernel flags a step
     whose angle leaves it, and that step is redone with :func:`sin_lane`.
     """
-    _, _, x8, lo, a4 = _sin_terms(x)
-    return fma(x, fma(a4, x8, lo), x)
+    _, _, x8, lo, _ = _sin_terms(x)
+    return fma(x, fma(S8, x8, lo), x)
 
 
 @njit(**_FLAGS)
