@@ -25,11 +25,17 @@ branch alone (no range reduction) and flags a step that ends outside |α| ≤ 1,
 the event pass then redoes and writes: the same bits, fewer operations for every
 clock swinging inside 57°.
 
-Energies. The accumulators hold Σ(M0 + M1)Δα and Σ(ω0 + ω1)Δα over the steps, which
-a crossing record scales by ½ and ½γ (exact for ½): two multiplications fewer per
-step. For the relay, whose torque is constant between flagged steps, the first sum is
-not formed step by step at all: each flagged step books the run since the last one
-as 2M·(α0 − α at the end of the last flagged step) (row ``R_MARK``).
+Torques are carried per unit inertia (the escapement's p0 and ξ divided by I), so
+the relay's drive (M_E + ξ)/I is one fused multiply-add.
+
+Energies. The accumulators hold Σ(M0 + M1)Δα, Σ(ω0 + ω1)Δα and ΣξΔα over the steps
+(torques per unit inertia), which a crossing record scales by ½I, ½γ and I: no
+constant factor per step. The damping and noise sums are double-buffered with the
+state, so the vector pass adds unconditionally and the event pass rewrites a flagged
+step's from its start. For the relay, whose torque is constant between flagged steps,
+the first sum is not formed step by step at all: each flagged step books the run
+since the last one as 2M·(α0 − α at the end of the last flagged step) (row
+``R_MARK``).
 
 The state is double-buffered: a step reads one set of rows and writes the other
 (``SET``), so the start of a flagged step is still in memory for the event pass, and
