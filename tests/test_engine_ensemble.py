@@ -87,6 +87,30 @@ def test_vector_lanes_equal_single_runs(noise):
         _same(together[i], simulate(clocks[i], periods=8, seed=seeds[i]))
 
 
+def test_a_wide_swing_does_not_change_its_companions():
+    """A clock swinging beyond 1 rad puts its chunk into the wide loop (sin α in full)
+    for its blocks; every clock of the chunk still equals its single run bit for bit,
+    the wide ones included (one stays beyond 1 rad, one decays through it). The narrow
+    loop's redoing of steps beyond 1 rad is checked in test_engine_reference."""
+    wide = [
+        Clock(
+            Pendulum(length_m=0.5, quality_factor=q),
+            GrasshopperEscapement(0.01, 0.05),
+            WhiteNoise(std_Nm=1e-3),
+            Integration(dt_s=2e-4, transient_periods=0, start="amplitude", initial_amplitude_rad=a),
+        )
+        for q, a in ((3000.0, 1.3), (60.0, 1.2))
+    ]
+    clocks = wide + [_clock(q=300.0 + 40.0 * i, dt=2e-4) for i in range(14)]
+    seeds = np.random.SeedSequence(13).spawn(len(clocks))
+    together = simulate_ensemble(clocks, periods=12, seeds=seeds)
+    assert together[0].periods["amplitude_pos_rad"].max() > 1.1
+    a1 = together[1].periods["amplitude_pos_rad"]
+    assert a1[0] > 1.0 > a1[-1]
+    for i in (0, 1, 2, 9, 15):
+        _same(together[i], simulate(clocks[i], periods=12, seed=seeds[i]))
+
+
 @pytest.mark.parametrize(
     "n, groups", [(1, 1), (5, 2), (8, 2), (13, 2), (39, 2), (63, 1), (64, 2), (100, 2), (257, 4)]
 )

@@ -20,10 +20,15 @@ straight-line code that LLVM turns into vector instructions, and a rare third:
    scalar kernel writes them. A NaN ξ is first replaced by the ziggurat's full
    draw from the lane's generator (its first word is kept in ``RS``).
 
-sin α1 is :func:`horolab.engine.vecmath.sin_lane`. The vector pass uses its small-angle
-branch alone (no range reduction) and flags a step that ends outside |α| ≤ 1, which
-the event pass then redoes and writes: the same bits, fewer operations for every
-clock swinging inside 57°.
+sin α1 is :func:`horolab.engine.vecmath.sin_lane`. The vector pass's narrow loop uses
+its small-angle branch alone (no range reduction) and flags a step that ends outside
+|α| ≤ 1, which the event pass then redoes and writes: the same bits, fewer operations
+for every clock swinging inside 57°. With the relay (the paper's escapement), a chunk
+with a lane beyond WIDE_FROM_RAD = 0.9 rad runs its block in the wide loop instead,
+with sin_lane in full (both branches and a select); the other forms redo such steps.
+Only a possible record decides how a step is booked, so a clock's results do not
+depend on which loop its chunk ran. (The dynamics loop is compiled apart, once per
+variant, rather than inlined at each of its call sites: compilation is 1.5× faster.)
 
 Torques are carried per unit inertia (the escapement's p0 and ξ divided by I), so
 the relay's drive (M_E + ξ)/I is one fused multiply-add.
@@ -66,7 +71,7 @@ x86 tuning would otherwise stop at 256. Records go to ``cross[lane, cap, C_COLS]
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange
 
 from . import kernel as K
 from .rng import next_word, normal_fast, normal_slow, unit
@@ -278,8 +283,9 @@ def _uniform_pass(ncode, odd, c, width, S, RS, table):
 def _lane_step(code, exact, c, j, S, odd):
     """Lane j of chunk c stepped from its start in state set ``odd``: the start
     (α0, ω0, relay, ξ) and :func:`step`'s results (α1, ω1, relay, sin α1, M_E at both
-    ends, ω½). The vector pass (``exact`` false) and the event pass (true) both call
-    it, so a flagged step is recomputed with the very same loads and arithmetic."""
+    ends, ω½). The vector pass (``exact`` false in its narrow loop) and the event pass
+    (true) both call it, so a flagged step is recomputed with the very same loads and
+    arithmetic."""
     b0 = odd * SET
     a0 = S[ix(c, R_ALPHA + b0, j)]
     w0 = S[ix(c, R_OMEGA + b0, j)]
@@ -305,19 +311,31 @@ def _lane_step(code, exact, c, j, S, odd):
     return a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, wh
 
 
-@njit(**_INLINE)
-def _dynamics_pass(code, c, width, S, odd):
+@njit(**_FLAGS)
+def _dynamics_pass(relay, code, c, width, S, odd, wide):
     """Loop 2 over chunk c: the step of every lane, from state set ``odd`` to the other
     (``odd`` is a literal 0 or 1 at each call, so every row offset is a constant);
-    returns whether any lane has an event."""
+    returns whether any lane is flagged. ``wide`` (a literal): sin_lane in full, for a
+    chunk with a lane beyond |α| = 1; otherwise its small-angle branch alone."""
+    literally(relay)
+    literally(odd)
+    literally(wide)
+    prefer_wide_vectors()
+    if relay == 1:
+        return _dynamics_loop(1, c, width, S, odd, wide)
+    return _dynamics_loop(code, c, width, S, odd, wide)
+
+
+@njit(**_INLINE)
+def _dynamics_loop(code, c, width, S, odd, wide):
     b1 = SET - odd * SET
+    limit = np.inf if wide else SIN_SMALL_MAX
     for j in range(width):
-        a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, _ = _lane_step(code, False, c, j, S, odd)
-        # a step leaving |α| ≤ 1 is flagged too (the event pass redoes it with sin_lane),
-        # and so is a NaN ξ, which makes α1 NaN (a normal for the slow path)
-        ev = has_event(code, S[ix(c, R_E1, j)], a0, a1, w0, w1, s0, m0, m1) | (
-            not abs(a1) <= SIN_SMALL_MAX
-        )
+        a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, _ = _lane_step(code, wide, c, j, S, odd)
+        # flagged: a possible record; a step leaving |α| ≤ 1 in the narrow loop (the
+        # event pass redoes it with sin_lane); a NaN ξ, which makes α1 NaN (a normal
+        # for the slow path)
+        ev = has_event(code, S[ix(c, R_E1, j)], a0, a1, w0, w1, s0, m0, m1) | (not abs(a1) <= limit)
         S[ix(c, R_FLAG, j)] = 1.0 if ev else 0.0
         S[ix(c, R_ALPHA + b1, j)] = a1
         S[ix(c, R_OMEGA + b1, j)] = w1
@@ -446,6 +464,15 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
     S[ix(c, R_OMEGA + b1, j)] = w1
     S[ix(c, R_RELAY + b1, j)] = s1
     S[ix(c, R_SIN + b1, j)] = sin1
+    if not has_event(code, S[ix(c, R_E1, j)], a0, a1, w0, w1, s0, m0, m1):
+        # only redone (beyond |α| = 1, or a slow-path normal): its sums as an
+        # unflagged step's, so the records do not depend on which loop ran it
+        da = a1 - a0
+        S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + odd * SET, j)] + (w0 + w1) * da
+        S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + odd * SET, j)] + xi * da
+        if code != 1:
+            S[ix(c, R_EIN, j)] += (m0 + m1) * da
+        return
     acc[0] = _book_run(code, m0, a0, S[ix(c, R_MARK, j)], S[ix(c, R_EIN, j)])
     S[ix(c, R_MARK, j)] = a1
     acc[1] = S[ix(c, R_EDISS + odd * SET, j)]
@@ -511,12 +538,10 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
     done = n_steps
     for i in range(n_steps):
         n = step0 + i
-        slow = False
         if raw_kind == 1:
             wd, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
             z = normal_fast(wd)
-            slow = z != z
-            if slow:
+            if z != z:
                 z, r0, r1, r2, r3 = normal_slow(wd, r0, r1, r2, r3)
             xi = q0 * z
         elif raw_kind == 2:
@@ -527,8 +552,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
         a1, w1, s1, sn1, m0, m1, wh = step(
             code, True, k, cc, damp, dt, hdt, p0, p1, p2, xi, a, w, s, sn
         )
-        # flagged as the vector pass flags it: its NaN ξ stands for a slow-path normal
-        if has_event(code, p1, a, a1, w, w1, s, m0, m1) | (not abs(a1) <= SIN_SMALL_MAX) | slow:
+        if has_event(code, p1, a, a1, w, w1, s, m0, m1):
             acc[0], acc[1], acc[2] = _book_run(code, m0, a, mark, e_in), e_diss, e_noise
             mark = a1
             acc[3], acc[4] = S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)]
@@ -577,9 +601,41 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
     return done
 
 
+#: a chunk runs the wide loop for a block when a lane is beyond this angle, or has been
+#: since its last crossing: within a block of 20 µs steps α moves by a few 0.01 rad
+WIDE_FROM_RAD = 0.9
+
+
+@njit(**_INLINE)
+def _swings_wide(c, width, S, odd):
+    """Whether chunk c should run its next block in the wide loop: a lane at |α| >
+    WIDE_FROM_RAD now or at a turning point since its last crossing. Either loop gives
+    the same bits; this only saves the narrow loop's redoing steps beyond 1 rad."""
+    for j in range(width):
+        a = abs(S[ix(c, R_ALPHA + odd * SET, j)])
+        if max(a, S[ix(c, R_AMAX, j)], -S[ix(c, R_AMIN, j)]) > WIDE_FROM_RAD:
+            return True
+    return False
+
+
 @njit(**_INLINE)
 def _run(
-    code, ncode, raw_kind, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
+    relay,
+    code,
+    ncode,
+    raw_kind,
+    widths,
+    c_lo,
+    c_hi,
+    step0,
+    n_steps,
+    S,
+    RS,
+    table,
+    cross,
+    ticks,
+    nc,
+    nt,
 ):
     if widths.shape[0] == 1 and widths[0] == 1:
         return _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
@@ -601,15 +657,25 @@ def _run(
             # the lanes of this chunk: a run-time trip count (a constant WIDTH would be
             # unrolled into scalar code before the loop vectoriser saw it)
             width = widths[c]
+            # (the wide loop only for the relay, a constant here: the other forms,
+            # rarer, redo their steps beyond 1 rad, and compile faster)
+            wide = relay == 1 and _swings_wide(c, width, S, (step0 + done) & 1)
             for i in range(steps):
                 n = step0 + done + i
-                # the parity as a literal in each branch: constant row offsets in the loops
+                # the parity and the loop's width as literals in each branch: constant
+                # row offsets, and no select for sin α in the narrow loop
                 if (n & 1) == 0:
                     _noise_pass(ncode, raw_kind, 0, c, width, S, RS, table)
-                    hit = _dynamics_pass(code, c, width, S, 0)
+                    if wide:
+                        hit = _dynamics_pass(relay, code, c, width, S, 0, True)
+                    else:
+                        hit = _dynamics_pass(relay, code, c, width, S, 0, False)
                 else:
                     _noise_pass(ncode, raw_kind, 1, c, width, S, RS, table)
-                    hit = _dynamics_pass(code, c, width, S, 1)
+                    if wide:
+                        hit = _dynamics_pass(relay, code, c, width, S, 1, True)
+                    else:
+                        hit = _dynamics_pass(relay, code, c, width, S, 1, False)
                 if hit:
                     for j in range(width):
                         if S[ix(c, R_FLAG, j)] != 0.0:
@@ -640,6 +706,7 @@ def integrate_lanes(
     if code == 1:
         return _run(
             1,
+            1,
             ncode,
             raw_kind,
             widths,
@@ -656,6 +723,7 @@ def integrate_lanes(
             nt,
         )
     return _run(
+        0,
         code,
         ncode,
         raw_kind,
