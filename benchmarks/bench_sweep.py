@@ -21,9 +21,10 @@ from horolab import load_preset
 from horolab.sweep import DaskExecutor, LocalExecutor, available_cores, sweep
 from horolab.sweep.worker import warm_up
 
-#: 64 points in region 2 of Fig. 5 (the clock runs), Q = 4000, at the paper's 20 µs step.
+#: 64 points in region 2 of Fig. 5 (the clock runs), Q = 4000, at the paper's 20 µs step;
+#: 200 periods each, so that a run lasts seconds and not the set-up and scheduling alone
 SCALING_GRID = ["escapement.torque_Nm=0.002:0.006:64"]
-SCALING_PERIODS = 50
+SCALING_PERIODS = 200
 REPEATS = 5
 FIG5_GRID = ["pendulum.quality_factor=1000,4000", "escapement.torque_Nm=0.0005:0.01:40"]
 FIG5_PERIODS = 2000
