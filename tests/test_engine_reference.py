@@ -69,28 +69,38 @@ SCHEMES = {
 }
 
 
+def _lanes(clock: Clock, seeds: list[int], alpha0: float, cap_c: int = 1000, cap_t: int = 1000):
+    """The lane kernel's arguments for ``clock`` once per seed, at rest at alpha0: the
+    leading ones (codes, widths, chunks), the arrays (S, RS, table, cross, ticks, nc,
+    nt; record buffers of cap_c crossings and cap_t ticks) and the seeds' streams."""
+    m = len(seeds)
+    kn = kernel_args(clock)[6]
+    streams = [seed_state(np.random.default_rng(s)) for s in seeds]
+    S, RS, table = pack_lanes([clock] * m, [alpha0] * m, streams)
+    n_chunks = S.shape[0] // (L.ROWS * L.WIDTH)
+    lanes = n_chunks * L.WIDTH
+    cross = np.empty((lanes, cap_c, K.C_COLS))
+    ticks = np.empty((lanes, cap_t, 2))
+    nc = np.zeros(lanes, dtype=np.int64)
+    nt = np.zeros(lanes, dtype=np.int64)
+    code = int(clock.escapement.kernel_params()[0])
+    widths = np.array([min(L.WIDTH, m - c * L.WIDTH) for c in range(n_chunks)])
+    lead = (code, kn.code, kn.raw, widths, 0, n_chunks)
+    return lead, (S, RS, table, cross, ticks, nc, nt), streams
+
+
 def lanes_run(clock: Clock, seeds: list[int], steps: int, alpha0: float = 0.3):
     """Run ``clock`` once per seed as lanes of one lane-kernel call, from rest at alpha0.
 
     Returns per lane (crossings, ticks) and the raw numbers its stream gave.
     """
-    m = len(seeds)
+    lead, arrays, streams = _lanes(clock, seeds, alpha0)
     kn = kernel_args(clock)[6]
-    streams = [seed_state(np.random.default_rng(s)) for s in seeds]
     raws = [draw_raw(st.copy(), kn, steps) for st in streams]
-    S, RS, table = pack_lanes([clock] * m, [alpha0] * m, streams)
-    n_chunks = S.shape[0] // (L.ROWS * L.WIDTH)
-    lanes = n_chunks * L.WIDTH
-    cross = np.empty((lanes, 1000, K.C_COLS))
-    ticks = np.empty((lanes, 1000, 2))
-    nc = np.zeros(lanes, dtype=np.int64)
-    nt = np.zeros(lanes, dtype=np.int64)
-    code = int(clock.escapement.kernel_params()[0])
-    widths = np.array([min(L.WIDTH, m - c * L.WIDTH) for c in range(n_chunks)])
-    args = (code, kn.code, kn.raw, widths, 0, n_chunks)
-    done = L.integrate_lanes(*args, 0, steps, S, RS, table, cross, ticks, nc, nt)
+    done = L.integrate_lanes(*lead, 0, steps, *arrays)
     assert done == steps
-    return [(cross[i, : nc[i]], ticks[i, : nt[i]]) for i in range(m)], raws
+    cross, ticks, nc, nt = arrays[3:]
+    return [(cross[i, : nc[i]], ticks[i, : nt[i]]) for i in range(len(seeds))], raws
 
 
 def _run_both(clock: Clock, steps: int, seed: int, scheme: str = "verlet"):
@@ -195,22 +205,13 @@ def test_lanes_with_small_record_buffers_lose_and_repeat_nothing():
     )
     m, steps = 40, 20_000
     whole, _ = lanes_run(clock, list(range(m)), steps)
-    kn = kernel_args(clock)[6]
-    streams = [seed_state(np.random.default_rng(s)) for s in range(m)]
-    S, RS, table = pack_lanes([clock] * m, [0.3] * m, streams)
-    n_chunks = S.shape[0] // (L.ROWS * L.WIDTH)
-    lanes = n_chunks * L.WIDTH
-    cross = np.empty((lanes, 2, K.C_COLS))
-    ticks = np.empty((lanes, 3, 2))
-    nc = np.zeros(lanes, dtype=np.int64)
-    nt = np.zeros(lanes, dtype=np.int64)
-    widths = np.array([min(L.WIDTH, m - c * L.WIDTH) for c in range(n_chunks)])
+    lead, arrays, _ = _lanes(clock, list(range(m)), 0.3, cap_c=2, cap_t=3)
+    cross, ticks, nc, nt = arrays[3:]
     got_c = [[] for _ in range(m)]
     got_t = [[] for _ in range(m)]
     done, calls = 0, 0
     while done < steps:
-        args = (1, kn.code, kn.raw, widths, 0, n_chunks, done, steps - done)
-        done += L.integrate_lanes(*args, S, RS, table, cross, ticks, nc, nt)
+        done += L.integrate_lanes(*lead, done, steps - done, *arrays)
         calls += 1
         for i in range(m):
             got_c[i].extend(cross[i, : nc[i]].copy())

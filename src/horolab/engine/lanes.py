@@ -74,7 +74,7 @@ import numpy as np
 from numba import literally, njit, prange
 
 from . import kernel as K
-from .rng import next_word, normal_fast, normal_slow, unit
+from .rng import next_word, normal, normal_fast, normal_slow, unit
 from .vecmath import SIN_SMALL_MAX, bits_of, exp_neg, fma, prefer_wide_vectors, sin_lane, sin_small
 
 #: lanes per vector instruction at the widest (AVX-512, doubles)
@@ -191,6 +191,15 @@ RS_WORDS = 5
 _UW = np.uint64(WIDTH)
 _UROWS = np.uint64(ROWS)
 _URSW = np.uint64(RS_WORDS)
+
+
+@njit(**_INLINE)
+def _terms(a0, a1, w0, w1, xi, m0, m1):
+    """A step's energy terms, (M0 + M1)Δα, (ω0 + ω1)Δα and ξΔα (module docstring:
+    energies): the one arithmetic of the vector pass, the event pass, the records and
+    the single-clock loop, so their sums agree bit for bit."""
+    da = a1 - a0
+    return (m0 + m1) * da, (w0 + w1) * da, xi * da
 
 
 @njit(**_INLINE)
@@ -343,13 +352,13 @@ def _dynamics_loop(code, c, width, S, odd, wide):
         S[ix(c, R_SIN + b1, j)] = sin1
         # the energy sums (module docstring: energies); a flagged step's are written
         # again by the event pass, from the start set (split at a crossing)
-        da = a1 - a0
+        d_in, d_diss, d_noise = _terms(a0, a1, w0, w1, xi, m0, m1)
         b0 = odd * SET
-        S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + b0, j)] + (w0 + w1) * da
-        S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + b0, j)] + xi * da
+        S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + b0, j)] + d_diss
+        S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + b0, j)] + d_noise
         if code != 1:
             # adding −0.0 leaves a sum as it is (−0.0 included), as no addition would
-            S[ix(c, R_EIN, j)] += -0.0 if ev else (m0 + m1) * da
+            S[ix(c, R_EIN, j)] += -0.0 if ev else d_in
     # a separate integer OR over the flags (inside the loop above, or as an early
     # exit, it would keep the loops from vectorising)
     bits = np.int64(0)
@@ -387,10 +396,7 @@ def _records(
     swing's extremes, an upward zero crossing; ``acc`` = [Σ(M0 + M1)Δα, Σ(ω0 + ω1)Δα,
     ΣξΔα, α_max, α_min] (torques per unit inertia) is updated: the energies split at a
     crossing, and written as E_in = ½I·acc[0], E_diss = ½γ·acc[1], E_noise = I·acc[2]."""
-    da = a1 - a0
-    d_in = (m0 + m1) * da
-    d_diss = (w0 + w1) * da
-    d_noise = xi * da
+    d_in, d_diss, d_noise = _terms(a0, a1, w0, w1, xi, m0, m1)
     th = -1.0
     side = 0.0
     if code == 1:
@@ -459,7 +465,7 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
         _set_state(RS, c, j, s0, s1, s2, s3)
         S[ix(c, R_XI + odd, j)] = S[ix(c, R_N0, j)] * z
     a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, wh = _lane_step(code, True, c, j, S, odd)
-    b1 = SET - odd * SET
+    b0, b1 = odd * SET, SET - odd * SET
     S[ix(c, R_ALPHA + b1, j)] = a1
     S[ix(c, R_OMEGA + b1, j)] = w1
     S[ix(c, R_RELAY + b1, j)] = s1
@@ -467,16 +473,16 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
     if not has_event(code, S[ix(c, R_E1, j)], a0, a1, w0, w1, s0, m0, m1):
         # only redone (beyond |α| = 1, or a slow-path normal): its sums as an
         # unflagged step's, so the records do not depend on which loop ran it
-        da = a1 - a0
-        S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + odd * SET, j)] + (w0 + w1) * da
-        S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + odd * SET, j)] + xi * da
+        d_in, d_diss, d_noise = _terms(a0, a1, w0, w1, xi, m0, m1)
+        S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + b0, j)] + d_diss
+        S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + b0, j)] + d_noise
         if code != 1:
-            S[ix(c, R_EIN, j)] += (m0 + m1) * da
+            S[ix(c, R_EIN, j)] += d_in
         return
     acc[0] = _book_run(code, m0, a0, S[ix(c, R_MARK, j)], S[ix(c, R_EIN, j)])
     S[ix(c, R_MARK, j)] = a1
-    acc[1] = S[ix(c, R_EDISS + odd * SET, j)]
-    acc[2] = S[ix(c, R_ENOISE + odd * SET, j)]
+    acc[1] = S[ix(c, R_EDISS + b0, j)]
+    acc[2] = S[ix(c, R_ENOISE + b0, j)]
     acc[3] = S[ix(c, R_AMAX, j)]
     acc[4] = S[ix(c, R_AMIN, j)]
     lane = c * WIDTH + j
@@ -540,9 +546,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
         n = step0 + i
         if raw_kind == 1:
             wd, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
-            z = normal_fast(wd)
-            if z != z:
-                z, r0, r1, r2, r3 = normal_slow(wd, r0, r1, r2, r3)
+            z, r0, r1, r2, r3 = normal(wd, r0, r1, r2, r3)
             xi = q0 * z
         elif raw_kind == 2:
             wd, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
@@ -583,11 +587,11 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
             e_in, e_diss, e_noise = acc[0], acc[1], acc[2]
             S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)] = acc[3], acc[4]
         else:
-            da = a1 - a
+            d_in, d_diss, d_noise = _terms(a, a1, w, w1, xi, m0, m1)
             if code != 1:
-                e_in += (m0 + m1) * da
-            e_diss += (w + w1) * da
-            e_noise += xi * da
+                e_in += d_in
+            e_diss += d_diss
+            e_noise += d_noise
         a, w, s, sn = a1, w1, s1, sn1
         if nc[0] >= cap_c or nt[0] >= cap_t:
             done = i + 1
