@@ -8,6 +8,7 @@ dataclass fields. ``escapement`` and ``noise`` have a ``kind`` that picks the cl
 from __future__ import annotations
 
 import copy
+import json
 import dataclasses
 import tomllib
 from importlib import resources
@@ -221,3 +222,32 @@ def resolve_config(
         cfg = apply_set(cfg, s)
     clock_from_config(cfg)
     return cfg
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if value != value or value in (float("inf"), float("-inf")):
+            raise HorolabError(f"{value!r} cannot be written to a configuration file")
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    raise HorolabError(f"{value!r} cannot be written to a configuration file")
+
+
+def config_to_toml(config: dict[str, Any], header: str = "") -> str:
+    """A configuration as TOML text that :func:`load_config_file` reads back unchanged.
+
+    ``header`` lines are written first as comments.
+    """
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    for section in SECTIONS:
+        values = config.get(section)
+        if not values:
+            continue
+        lines += ["", f"[{section}]"]
+        lines += [f"{k} = {_toml_value(v)}" for k, v in values.items() if v is not None]
+    return "\n".join(lines).lstrip("\n") + "\n"

@@ -26,6 +26,7 @@ from typing import ClassVar
 
 from ..errors import HorolabError
 from ._validate import choice, non_negative, positive
+from .pendulum import Pendulum
 
 GRASSHOPPER_FORMS = ("driving", "driving-memoryless", "paper")
 CHRONOMETER_SWINGS = ("one", "both")
@@ -49,6 +50,16 @@ class Escapement:
         """The amplitude below which the escapement does not advance (the clock stops counting)."""
         return 0.0
 
+    def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
+        """The escapement's first-order change of the period at amplitude A (Airy), s.
+
+        For a torque M_E acting on the harmonic orbit α = A cos θ, Airy's theorem gives
+        δT = (1 / (I A ω0³)) ∮ M_E(θ) cos θ dθ: a torque in phase with the velocity
+        (sin θ) leaves the period alone, one in phase with the displacement acts as a
+        change of stiffness. Exact to first order in M_E and to O(A²) in the orbit.
+        """
+        raise NotImplementedError
+
     def ticks_per_period(self) -> int:
         """Number of escapement events (audible ticks) per period in steady operation."""
         return 0
@@ -64,6 +75,9 @@ class NoEscapement(Escapement):
         return (0, 0.0, 0.0, 0.0)
 
     def energy_per_cycle_J(self, amplitude_rad: float) -> float:
+        return 0.0
+
+    def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
         return 0.0
 
 
@@ -115,6 +129,19 @@ class GrasshopperEscapement(Escapement):
     def threshold_amplitude_rad(self) -> float:
         return float(self.alpha_r_rad)
 
+    def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
+        # Above α_r the torque is −M_F0 on θ ∈ (−β, π − β) and +M_F0 on (π − β, 2π − β),
+        # cos β = α_r/A: ∮ M cos θ dθ = −4 M_F0 sin β (the relay stiffens the pendulum,
+        # the clock gains). The paper's sign is the opposite. Below α_r the torque
+        # changes sign only with the velocity or not at all: no first-order shift.
+        a, ar = float(amplitude_rad), float(self.alpha_r_rad)
+        if a <= ar:
+            return 0.0
+        sin_beta = math.sqrt(1.0 - (ar / a) ** 2)
+        sign = 1.0 if self.form == "paper" else -1.0
+        w0 = pendulum.omega0
+        return sign * 4.0 * self.torque_Nm * sin_beta / (pendulum.inertia * a * w0**3)
+
     def ticks_per_period(self) -> int:
         return 2
 
@@ -152,6 +179,12 @@ class ChronometerEscapement(Escapement):
 
     def threshold_amplitude_rad(self) -> float:
         return float(self.half_width_rad)
+
+    def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
+        # the impulse is centred on α = 0 and along the motion: in phase with the
+        # velocity, so it does not change the period to first order (the chronometer's
+        # virtue)
+        return 0.0
 
     def ticks_per_period(self) -> int:
         return 2 if self.swings == "both" else 1

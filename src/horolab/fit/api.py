@@ -1,0 +1,398 @@
+"""``horolab.fit``: calibrate a clock model to a measured period series — its twin.
+
+The method, in three steps:
+
+1. **Likelihood.** The linear-noise approximation (:mod:`horolab.fit.lna`) gives the
+   spectral density of the period series for any value of the free parameters;
+   Whittle's likelihood scores the measured periodogram against it (the mean period
+   is left out: it is matched by the pendulum's length, step 2).
+2. **Posterior.** A uniform prior on each parameter's scale (log for positive scale
+   parameters), the maximum found by a coarse grid and Nelder–Mead, then sampled with
+   ``emcee``; each parameter's estimate is the posterior median and its interval the
+   5–95 % quantiles. An interval that reaches the prior's edge is flagged as not
+   constrained by the data.
+3. **Check.** The twin (the configuration at the estimates) is simulated in full by
+   the engine, in its stochastic steady state, for as many periods as were measured:
+   each summary statistic, measured against the twins' mean and spread. The
+   goodness of fit is a spectral test of the measured periodogram against the twin's
+   spectrum (:func:`spectral_test`), which is allowed to reject.
+
+The length is brought to the measured mean period: L is solved so that the noiseless
+period at the steady amplitude equals the measured mean, at the start and again at the
+estimates (``fixed_length=True`` keeps the configured length).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import optimize, stats
+
+from ..config import clock_from_config
+from ..errors import HorolabError
+from ..seeds import seed_record, seed_sequence
+from .lna import LinearPeriodModel, Periodogram, linear_period_model
+from .params import FreeParameter, clip_inside, default_free, get_value, parse_free, with_values
+from .statistics import adev_factors, period_statistics
+from .twin import simulate_twins, twin_configs
+
+#: Fewer periods than this cannot separate the amplitude's relaxation from white noise.
+MIN_PERIODS = 100
+#: The posterior interval reported (5–95 %).
+CI_LEVEL = 0.90
+#: An interval within this fraction of the prior's width from an edge is not constrained.
+EDGE_FRACTION = 0.02
+#: Frequency bands of the spectral goodness-of-fit test (at most).
+GOF_BANDS = 16
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The outcome of :func:`fit`.
+
+    Attributes
+    ----------
+    parameters : ``{key: {"estimate", "ci_low", "ci_high", "constrained", "prior_low",
+        "prior_high", "scale", "note"}}``, the free parameters and the calibrated length.
+    statistics : ``[{"name", "measured", "twin", "twin_sd"}]``, measured summaries
+        against the twins' mean and standard deviation.
+    goodness_of_fit : ``{"test", "statistic", "dof", "p_value"}``.
+    model : the linear-noise model at the estimates (:meth:`LinearPeriodModel.to_dict`).
+    config : the twin's complete configuration (``horolab simulate --config``).
+    method, seed, timings_s : how the fit was made, its seed and its run times.
+    """
+
+    parameters: dict[str, dict[str, Any]]
+    statistics: list[dict[str, Any]]
+    goodness_of_fit: dict[str, Any]
+    model: dict[str, float]
+    config: dict[str, Any]
+    method: dict[str, Any]
+    seed: dict[str, Any]
+    timings_s: dict[str, float]
+    measured_periods_s: np.ndarray = field(repr=False)
+    twin_periods_s: list[np.ndarray] = field(repr=False)
+    samples: np.ndarray = field(repr=False)
+    loglike_max: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Everything but the arrays, as JSON-ready values."""
+        return {
+            "parameters": self.parameters,
+            "statistics": self.statistics,
+            "goodness_of_fit": self.goodness_of_fit,
+            "model": self.model,
+            "loglike_max": self.loglike_max,
+            "method": self.method,
+            "seed": self.seed,
+            "timings_s": self.timings_s,
+            "config": self.config,
+        }
+
+
+def calibrate_length(config: dict[str, Any], period_s: float) -> dict[str, Any]:
+    """``config`` with the length that gives a noiseless period of ``period_s``.
+
+    Raises
+    ------
+    HorolabError
+        When no length within a factor 10 of the configured one gives that period.
+    """
+    length0 = float(get_value(config, "pendulum.length_m"))
+
+    def miss(log_l: float) -> float:
+        cfg = with_values(config, {"pendulum.length_m": math.exp(log_l)})
+        return linear_period_model(clock_from_config(cfg)).period_s - period_s
+
+    lo, hi = math.log(length0 / 10), math.log(length0 * 10)
+    try:
+        if miss(lo) * miss(hi) > 0:
+            raise ValueError
+        log_l = optimize.brentq(miss, lo, hi, xtol=1e-14, rtol=1e-14)
+    except (ValueError, HorolabError):
+        raise HorolabError(
+            f"no pendulum length within 10x of {length0:g} m gives the measured mean period "
+            f"{period_s:g} s with this model"
+        ) from None
+    return with_values(config, {"pendulum.length_m": math.exp(log_l)})
+
+
+class _Posterior:
+    """log posterior on the prior's scale: Whittle's likelihood, a box prior."""
+
+    def __init__(self, config: dict[str, Any], free: list[FreeParameter], pg: Periodogram):
+        self.config, self.free, self.pg = config, free, pg
+        self.bounds = np.array([p.bounds for p in free])
+
+    def values(self, u: np.ndarray) -> dict[str, float]:
+        return {p.key: p.from_internal(x) for p, x in zip(self.free, u, strict=True)}
+
+    def model(self, u: np.ndarray) -> LinearPeriodModel:
+        return linear_period_model(clock_from_config(with_values(self.config, self.values(u))))
+
+    def __call__(self, u: np.ndarray) -> float:
+        u = np.asarray(u, dtype=float)
+        if np.any(u <= self.bounds[:, 0]) or np.any(u >= self.bounds[:, 1]):
+            return -math.inf
+        try:
+            m = self.model(u)
+        except HorolabError:
+            return -math.inf
+        if not 0.0 < m.rho < 1.0:
+            return -math.inf
+        return self.pg.loglike(m)
+
+
+def _maximise(post: _Posterior, u0: np.ndarray) -> np.ndarray:
+    """The maximum: the best of a coarse grid (and the start), then Nelder–Mead."""
+    k = len(post.free)
+    per_axis = {1: 17, 2: 9, 3: 5}.get(k, 3)
+    axes = [np.linspace(lo, hi, per_axis + 2)[1:-1] for lo, hi in post.bounds]
+    candidates = [u0, *(np.array(c) for c in itertools.product(*axes))]
+    best = max(candidates, key=post)
+    res = optimize.minimize(
+        lambda u: -post(u),
+        best,
+        method="Nelder-Mead",
+        options={"xatol": 1e-6, "fatol": 1e-6, "maxiter": 400 * k, "maxfev": 800 * k},
+    )
+    return res.x if post(res.x) >= post(best) else best
+
+
+def _sample(post: _Posterior, u_map: np.ndarray, rng: np.random.Generator, walkers: int,
+            steps: int) -> tuple[np.ndarray, dict[str, Any]]:
+    import emcee
+
+    k = len(post.free)
+    width = post.bounds[:, 1] - post.bounds[:, 0]
+    start = u_map + 1e-3 * width * rng.standard_normal((walkers, k))
+    start = np.array([clip_inside(post.free, s) for s in start])
+    sampler = emcee.EnsembleSampler(walkers, k, post)
+    sampler.random_state = np.random.RandomState(int(rng.integers(2**32))).get_state()
+    sampler.run_mcmc(start, steps, progress=False)
+    burn = steps // 3
+    chain = sampler.get_chain(discard=burn, flat=True)
+    tau = sampler.get_autocorr_time(discard=burn, quiet=True)
+    info = {
+        "walkers": walkers,
+        "steps": steps,
+        "burn_in": burn,
+        "acceptance": float(np.mean(sampler.acceptance_fraction)),
+        "autocorrelation_steps": [float(t) for t in tau],
+    }
+    return chain, info
+
+
+def spectral_test(pg: Periodogram, model: LinearPeriodModel, n_free: int) -> dict[str, Any]:
+    """Goodness of fit: the periodogram against the model's spectrum, band by band.
+
+    Under the model each I(ω_j)/S(ω_j) is an independent Exp(1) variable (Whittle), so
+    the sum over a band of m frequencies is Gamma(m, 1); each band's sum is mapped to a
+    standard normal through that law and their squares are added: χ² with one degree
+    of freedom per band, less one per fitted parameter.
+    """
+    r = pg.residuals(model)
+    bands = max(n_free + 2, min(GOF_BANDS, r.size // 25))
+    z = []
+    for part in np.array_split(r, bands):
+        cdf = stats.gamma.cdf(part.sum(), a=part.size)
+        z.append(stats.norm.ppf(np.clip(cdf, 1e-300, 1 - 1e-16)))
+    statistic = float(np.sum(np.square(z)))
+    dof = bands - n_free
+    return {
+        "test": "spectral bands (Whittle residuals, Gamma-to-normal, chi-square)",
+        "statistic": statistic,
+        "dof": int(dof),
+        "p_value": float(stats.chi2.sf(statistic, dof)),
+    }
+
+
+def rate_s_per_day(mean_period_s: float, reference_period_s: float) -> float:
+    """The clock's rate against a nominal period, s/day (+ = the clock gains)."""
+    return 86400.0 * (reference_period_s - mean_period_s) / mean_period_s
+
+
+def _check_periods(periods_s: Any) -> np.ndarray:
+    try:
+        p = np.asarray(periods_s, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise HorolabError("periods must be a sequence of numbers (s)") from None
+    if p.size < MIN_PERIODS:
+        raise HorolabError(
+            f"{p.size} periods are too few to fit: at least {MIN_PERIODS} are needed to tell "
+            "the amplitude's slow relaxation from white timing noise"
+        )
+    if not np.all(np.isfinite(p)) or np.any(p <= 0):
+        raise HorolabError("periods must be finite and positive (s)")
+    if not np.ptp(p) > 0:
+        raise HorolabError("the periods do not vary: there is no noise to fit")
+    return p
+
+
+def fit(
+    periods_s: Any,
+    config: dict[str, Any],
+    free: list[str] | None = None,
+    *,
+    seed: int | None = None,
+    fixed_length: bool = False,
+    twins: int = 16,
+    walkers: int = 16,
+    steps: int = 600,
+    executor: Any | None = None,
+    batches: int = 1,
+    simulate_twin: bool = True,
+    reference_period_s: float | None = None,
+) -> FitResult:
+    """Fit the free parameters of a clock model to a measured period series.
+
+    Parameters
+    ----------
+    periods_s : the measured periods, s (at least :data:`MIN_PERIODS`).
+    config : the model's configuration (a preset or file with ``--set`` applied, as
+        from :func:`horolab.config.resolve_config`).
+    free : ``section.key`` or ``section.key=LO:HI`` strings (see
+        :mod:`horolab.fit.params`); default: the noise's strength and
+        ``pendulum.quality_factor``.
+    seed : root seed of the sampler and the twins (None: a fresh one, recorded).
+    fixed_length : keep the configured length instead of matching the mean period.
+    twins : how many twin clocks are simulated in full for the check.
+    walkers, steps : the ``emcee`` ensemble's size and length.
+    executor : an object with ``map`` (a :class:`~horolab.sweep.LocalExecutor` or
+        :class:`~horolab.sweep.DaskExecutor`) for the twins; None runs them here.
+    batches : tasks the twins are cut into (one per worker is right).
+    simulate_twin : False skips step 3 (statistics get no twin values).
+    reference_period_s : a nominal period: the rate in s/day is then reported too.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    HorolabError
+        Too few or invalid periods, a key the model lacks, a range the key does not
+        allow, or a model without a steady swing.
+    """
+    t_start = time.perf_counter()
+    p = _check_periods(periods_s)
+    clock_from_config(config)
+    specs = free if free else default_free(config)
+    params = [parse_free(config, s) for s in specs]
+    keys = [q.key for q in params]
+    if len(set(keys)) != len(keys):
+        raise HorolabError(f"a key is freed twice: {', '.join(keys)}")
+    ss = seed_sequence(seed)
+    rng = np.random.Generator(np.random.PCG64(ss.spawn(1)[0]))
+    twin_seeds = ss.spawn(twins)
+    mean_period = float(p.mean())
+    cfg = config if fixed_length else calibrate_length(config, mean_period)
+    pg = Periodogram(p)
+    post = _Posterior(cfg, params, pg)
+    u0 = clip_inside(params, np.array([q.to_internal(float(get_value(cfg, q.key))) for q in params]))
+    u_map = _maximise(post, u0)
+    if not math.isfinite(post(u_map)):
+        raise HorolabError("the model cannot reproduce these periods anywhere in the prior range")
+    if not fixed_length:  # the length at the maximum, then the maximum again
+        cfg = calibrate_length(with_values(cfg, post.values(u_map)), mean_period)
+        post = _Posterior(cfg, params, pg)
+        u_map = _maximise(post, u_map)
+    t_map = time.perf_counter()
+    chain, sampler_info = _sample(post, u_map, rng, max(walkers, 2 * len(params) + 2), steps)
+    t_mcmc = time.perf_counter()
+
+    lo_q, hi_q = (1 - CI_LEVEL) / 2, 1 - (1 - CI_LEVEL) / 2
+    parameters: dict[str, dict[str, Any]] = {}
+    u_est = np.median(chain, axis=0)
+    for i, q in enumerate(params):
+        c_lo, c_hi = np.quantile(chain[:, i], [lo_q, hi_q])
+        b_lo, b_hi = q.bounds
+        edge = EDGE_FRACTION * (b_hi - b_lo)
+        at_edge = [name for name, hit in (("low", c_lo - b_lo < edge), ("high", b_hi - c_hi < edge)) if hit]
+        parameters[q.key] = {
+            "estimate": q.from_internal(u_est[i]),
+            "ci_low": q.from_internal(c_lo),
+            "ci_high": q.from_internal(c_hi),
+            "constrained": not at_edge,
+            "prior_low": q.low,
+            "prior_high": q.high,
+            "scale": "log" if q.log else "linear",
+            "note": (
+                f"the 90 % interval reaches the prior's {' and '.join(at_edge)} edge: the data do "
+                "not bound it, and the interval is the prior's"
+                if at_edge
+                else ""
+            ),
+        }
+    est_cfg = with_values(cfg, post.values(u_est))
+    if not fixed_length:
+        est_cfg = calibrate_length(est_cfg, mean_period)
+    length = float(get_value(est_cfg, "pendulum.length_m"))
+    parameters["pendulum.length_m"] = {
+        "estimate": length,
+        "ci_low": None,
+        "ci_high": None,
+        "constrained": True,
+        "note": "fixed as configured" if fixed_length else "set by the measured mean period",
+    }
+    model = linear_period_model(clock_from_config(est_cfg))
+    factors = adev_factors(p.size)
+    measured = period_statistics(p, factors)
+    if reference_period_s is not None:
+        if not reference_period_s > 0:
+            raise HorolabError(f"reference_period_s = {reference_period_s!r} must be > 0 s")
+        measured["rate_s_per_day"] = rate_s_per_day(measured["mean_period_s"], reference_period_s)
+    twin_rows: list[dict[str, Any]] = []
+    if simulate_twin:
+        configs = twin_configs(est_cfg, model, twins, rng)
+        twin_rows = simulate_twins(configs, p.size, list(twin_seeds), factors, executor, batches)
+    t_twin = time.perf_counter()
+    if reference_period_s is not None:
+        for r in twin_rows:
+            mean = r["statistics"]["mean_period_s"]
+            r["statistics"]["rate_s_per_day"] = rate_s_per_day(mean, reference_period_s)
+    table = []
+    for name, value in measured.items():
+        vals = np.array([r["statistics"][name] for r in twin_rows]) if twin_rows else None
+        table.append(
+            {
+                "name": name,
+                "measured": value,
+                "twin": float(vals.mean()) if vals is not None else None,
+                "twin_sd": float(vals.std(ddof=1)) if vals is not None and vals.size > 1 else None,
+            }
+        )
+    return FitResult(
+        parameters=parameters,
+        statistics=table,
+        goodness_of_fit=spectral_test(pg, post.model(u_est), len(params)),
+        model=model.to_dict(),
+        config=est_cfg,
+        method={
+            "likelihood": "Whittle, linear-noise approximation of the period process",
+            "sampler": "emcee (affine-invariant ensemble), uniform prior on each scale",
+            "interval": "posterior 5-95 % quantiles",
+            "free": [q.key for q in params],
+            "periods": int(p.size),
+            "twins": len(twin_rows),
+            "twin_start": "amplitude drawn from the linear model's stationary law",
+            "length": "fixed" if fixed_length else "calibrated to the measured mean period",
+            **sampler_info,
+        },
+        seed=seed_record(ss),
+        timings_s={
+            "maximum": t_map - t_start,
+            "sampling": t_mcmc - t_map,
+            "twins": t_twin - t_mcmc,
+            "total": t_twin - t_start,
+        },
+        measured_periods_s=p,
+        twin_periods_s=[np.asarray(r["periods_s"]) for r in twin_rows],
+        samples=np.array([[q.from_internal(x) for q, x in zip(params, row, strict=True)] for row in chain]),
+        loglike_max=float(post(u_map)),
+    )

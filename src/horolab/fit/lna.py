@@ -1,0 +1,229 @@
+"""The linear-noise approximation of a clock's period process.
+
+A clock near its noiseless limit cycle (amplitude A*) is kicked by a white torque
+noise of intensity q = σ²·Δt (N² m² s). To first order in the noise the kicks do two
+things, and horolab's fit rests on telling them apart:
+
+* **phase diffusion**: a kick shifts the timing of the next zero crossings. Over one
+  period the timing error gains the variance s_p² = q T / (2 I² A² ω⁴) (harmonic
+  orbit), independently from period to period: white period noise.
+* **amplitude diffusion**: a kick changes the energy, δE = I α' δα', so over one period
+  the amplitude takes a step of variance s_a² = q ∮α'² dt / E'(A)² = q D(A) / (γ E'(A)²)
+  (D the damping loss per cycle, exact for the pendulum's orbit). The escapement and the
+  damping pull the amplitude back: a_{k+1} = ρ a_k + η_k with
+  ρ = 1 + (W'(A*) − D'(A*)) / E'(A*) ≈ 1 − 2π/Q for a grasshopper. The amplitude sets
+  the period through the circular error (the exact free period's slope) and the
+  escapement error (Airy), g = dT/dA, so the period remembers past kicks for about
+  1/(1 − ρ) ≈ Q/2π periods.
+
+Periods are then y_k = T* + g (a_k + η_k / 2) + w_k: a kick during period k changes
+that period by half its effect on average, and the rest of its timing effect is white,
+var(w) = s_p² + g² s_a² / 12. The spectral density of y is
+
+    S(ω) = s_a² g² |1/2 + e^{-iω} / (1 − ρ e^{-iω})|² + s_p² + g² s_a² / 12,
+
+a white floor with a Lorentzian of corner 1 − ρ on it; Q shows in the corner and in
+the ratio of the two, which is why the correlation of successive periods makes Q
+identifiable. :func:`whittle_loglike` scores a period series against S.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import optimize
+
+from ..errors import HorolabError
+from ..model import Clock
+
+
+@dataclass(frozen=True)
+class LinearPeriodModel:
+    """The period process of a clock to first order in its noise.
+
+    Attributes
+    ----------
+    period_s : T*, the noiseless period at the steady amplitude, s.
+    amplitude_rad : A*, the steady amplitude (the noise's heating included), rad.
+    rho : ρ, the amplitude's return-map slope per period (0 < ρ < 1 for a stable clock).
+    slope_s_per_rad : g = dT/dA at A*, the circular and escapement errors, s/rad.
+    amplitude_var_rad2 : s_a², the variance of the amplitude's step per period, rad².
+    phase_var_s2 : s_p², the variance of the timing error's step per period, s².
+    intensity_N2m2s : q, the noise intensity the model was built for, N² m² s.
+    """
+
+    period_s: float
+    amplitude_rad: float
+    rho: float
+    slope_s_per_rad: float
+    amplitude_var_rad2: float
+    phase_var_s2: float
+    intensity_N2m2s: float
+
+    @property
+    def white_var_s2(self) -> float:
+        """The white part of the period's variance, s_p² + g² s_a² / 12, s²."""
+        g = self.slope_s_per_rad
+        return self.phase_var_s2 + g * g * self.amplitude_var_rad2 / 12.0
+
+    @property
+    def relaxation_periods(self) -> float:
+        """1 / (1 − ρ): how many periods the amplitude remembers a kick."""
+        return 1.0 / (1.0 - self.rho)
+
+    def spectrum(self, omega: np.ndarray) -> np.ndarray:
+        """S(ω) of the period series (s², per unit of ω/2π), ω in rad per period."""
+        z = np.exp(-1j * np.asarray(omega, dtype=float))
+        h = 0.5 + z / (1.0 - self.rho * z)
+        g2 = self.slope_s_per_rad**2
+        return self.amplitude_var_rad2 * g2 * np.abs(h) ** 2 + self.white_var_s2
+
+    def period_variance_s2(self) -> float:
+        """The stationary variance of a single period, s²."""
+        r, g2, sa2 = self.rho, self.slope_s_per_rad**2, self.amplitude_var_rad2
+        # var(g (a + η/2)) with a = Σ ρ^j η_{k-1-j}: g² s_a² (1/(1−ρ²) + 1/4) (η_k is new)
+        return g2 * sa2 * (1.0 / (1.0 - r * r) + 0.25) + self.white_var_s2
+
+    def autocovariance(self, max_lag: int) -> np.ndarray:
+        """γ(0…max_lag) of the period series, s², from the spectrum (numerically)."""
+        n = 1 << max(16, int(math.ceil(math.log2(8 * (max_lag + 1)))))
+        s = self.spectrum(2.0 * np.pi * np.arange(n) / n)
+        return np.fft.ifft(s).real[: max_lag + 1]
+
+    def simulate(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """n periods drawn from this linear model (a stationary start), s.
+
+        An independent generator of the law the fit assumes, for testing the fit.
+        """
+        sa = math.sqrt(self.amplitude_var_rad2)
+        eta = rng.standard_normal(n) * sa
+        w = rng.standard_normal(n) * math.sqrt(self.white_var_s2)
+        a = np.empty(n)
+        a_k = rng.standard_normal() * sa / math.sqrt(1.0 - self.rho**2)
+        for k in range(n):
+            a[k] = a_k
+            a_k = self.rho * a_k + eta[k]
+        return self.period_s + self.slope_s_per_rad * (a + 0.5 * eta) + w
+
+    def to_dict(self) -> dict[str, float]:
+        """The model's numbers, and the derived white variance and relaxation time."""
+        d = asdict(self)
+        d["white_var_s2"] = self.white_var_s2
+        d["relaxation_periods"] = self.relaxation_periods
+        return d
+
+
+def noise_intensity(clock: Clock) -> float:
+    """q = σ²·Δt of the clock's per-step torque noise, N² m² s."""
+    dt = clock.integration.dt_s
+    return clock.noise.std_torque_Nm(dt) ** 2 * dt
+
+
+def _derivative(f, x: float, h: float) -> float:
+    return (f(x + h) - f(x - h)) / (2.0 * h)
+
+
+def _steady_amplitude(net_gain, lo: float, hi: float, work, pend) -> float | None:
+    """The root of ``net_gain`` in (lo, hi): secant steps from the harmonic balance
+    W(A) = π γ ω0 A², falling back on bisection (Brent) where they stray."""
+    a = lo
+    for _ in range(3):  # the harmonic estimate, W(A) taken at the last one
+        w = work(min(max(a, lo), hi))
+        a = math.sqrt(w / (math.pi * pend.damping_Nms * pend.omega0)) if w > 0 else lo
+    if lo < a < hi:
+        x0, x1 = a, a * (1 + 1e-4)
+        f0, f1 = net_gain(x0), net_gain(x1)
+        for _ in range(20):
+            if f1 == f0:
+                break
+            x0, x1, f0 = x1, x1 - f1 * (x1 - x0) / (f1 - f0), f1
+            if not lo < x1 < hi:
+                break
+            if abs(x1 - x0) <= 1e-14 * x1:
+                return float(x1)
+            f1 = net_gain(x1)
+    try:
+        if lo >= hi or net_gain(lo) <= 0 or net_gain(hi) > 0:
+            return None
+        return float(optimize.brentq(net_gain, lo, hi, xtol=1e-15, rtol=1e-13))
+    except ValueError:
+        return None
+
+
+def linear_period_model(clock: Clock) -> LinearPeriodModel:
+    """The :class:`LinearPeriodModel` of ``clock``.
+
+    Raises
+    ------
+    HorolabError
+        When the clock has no stable limit cycle (the escapement cannot sustain it), or
+        its escapement has no first-order period error defined.
+    """
+    pend, esc = clock.pendulum, clock.escapement
+    q = noise_intensity(clock)
+    inertia, gamma = pend.inertia, pend.damping_Nms
+
+    def period(a: float) -> float:
+        return pend.free_period_s(a) + esc.escapement_error_s(pend, a)
+
+    def net_gain(a: float) -> float:
+        # work per cycle: escapement + the noise's heating (½ q/I per unit time) − damping
+        return esc.energy_per_cycle_J(a) + 0.5 * q * period(a) / inertia - pend.dissipation_per_cycle_J(a)
+
+    lo = max(esc.threshold_amplitude_rad(), 1e-9) * (1 + 1e-9)
+    hi = math.pi * (1 - 1e-6)
+    a_star = _steady_amplitude(net_gain, lo, hi, esc.energy_per_cycle_J, pend)
+    if a_star is None:
+        raise HorolabError(
+            "the model has no steady swing: its escapement cannot sustain an amplitude above "
+            f"its threshold ({esc.threshold_amplitude_rad():g} rad) at Q = "
+            f"{pend.quality_factor:g}"
+        )
+    h = 1e-6 * a_star
+    try:
+        slope = _derivative(period, a_star, h)
+    except NotImplementedError:
+        raise HorolabError(
+            f"the {esc.kind!r} escapement has no first-order period error: it cannot be fitted"
+        ) from None
+    e_slope = pend.gravity_torque_Nm * math.sin(a_star)  # dE/dA
+    rho = 1.0 + _derivative(net_gain, a_star, h) / e_slope
+    t_star = period(a_star)
+    omega = 2.0 * math.pi / t_star
+    sa2 = q * pend.dissipation_per_cycle_J(a_star) / gamma / e_slope**2
+    sp2 = q * t_star / (2.0 * inertia**2 * a_star**2 * omega**4)
+    return LinearPeriodModel(t_star, a_star, rho, slope, sa2, sp2, q)
+
+
+class Periodogram:
+    """The periodogram of a period series at its Fourier frequencies 0 < ω_j < π.
+
+    Parameters
+    ----------
+    periods_s : the series (its mean is removed), s.
+    """
+
+    def __init__(self, periods_s: np.ndarray) -> None:
+        y = np.asarray(periods_s, dtype=float)
+        n = y.size
+        m = (n - 1) // 2
+        spec = np.fft.rfft(y - y.mean())
+        self.n = n
+        self.omega = 2.0 * np.pi * np.arange(1, m + 1) / n
+        self.power = np.abs(spec[1 : m + 1]) ** 2 / n
+
+    def loglike(self, model: LinearPeriodModel) -> float:
+        """Whittle's log-likelihood of the series under ``model``."""
+        s = model.spectrum(self.omega)
+        return float(-np.sum(np.log(s) + self.power / s))
+
+    def residuals(self, model: LinearPeriodModel) -> np.ndarray:
+        """I(ω_j) / S(ω_j): independent Exp(1) variables if the model is right."""
+        return self.power / model.spectrum(self.omega)
+
+
+def whittle_loglike(periods_s: np.ndarray, model: LinearPeriodModel) -> float:
+    """Whittle's log-likelihood of ``periods_s`` under ``model`` (one-off use)."""
+    return Periodogram(periods_s).loglike(model)

@@ -1,0 +1,73 @@
+"""The twin: a fitted configuration simulated in full, in its stochastic steady state.
+
+Each twin clock starts at rest at an amplitude drawn from the stationary law of the
+linear-noise model, N(A*, s_a² / (1 − ρ²)): a clock of high Q whose amplitude
+fluctuates takes ≈ Q/2π periods to reach that spread from a noiseless start, so a
+start on the limit cycle would compare a drifting transient with the measurement.
+The twins run as ensembles (the lane kernel) through any executor with a ``map``
+method — local processes or a Dask cluster — in batches; the numbers do not depend
+on how the batches are cut, since each twin has its own seed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..config import clock_from_config
+from ..simulate import simulate_ensemble
+from .lna import LinearPeriodModel
+from .params import with_values
+from .statistics import period_statistics
+
+
+def twin_configs(
+    config: dict[str, Any], model: LinearPeriodModel, n: int, rng: np.random.Generator
+) -> list[dict[str, Any]]:
+    """``n`` configurations of the twin, each starting on the noisy steady state."""
+    sd = math.sqrt(model.amplitude_var_rad2 / (1.0 - model.rho**2))
+    threshold = clock_from_config(config).escapement.threshold_amplitude_rad()
+    out = []
+    for a in model.amplitude_rad + sd * rng.standard_normal(n):
+        start = max(float(a), threshold * (1 + 1e-6), 1e-6)
+        cfg = with_values(config, {"integration.initial_amplitude_rad": start})
+        cfg["integration"]["start"] = "amplitude"
+        out.append(cfg)
+    return out
+
+
+def run_twins(task: tuple) -> list[dict[str, Any]]:
+    """Simulate one batch of twins; what every executor runs.
+
+    ``task`` is ``(configs, periods, seeds, factors)``; returns, per twin, its
+    ``statistics`` and ``periods_s`` (a list of floats).
+    """
+    configs, periods, seeds, factors = task
+    clocks = [clock_from_config(c) for c in configs]
+    results = simulate_ensemble(clocks, periods=periods, seeds=seeds, progress=False)
+    rows = []
+    for r in results:
+        p = np.asarray(r.periods["period_s"], dtype=float)
+        rows.append({"statistics": period_statistics(p, factors), "periods_s": p.tolist()})
+    return rows
+
+
+def simulate_twins(
+    configs: list[dict[str, Any]],
+    periods: int,
+    seeds: list[np.random.SeedSequence],
+    factors: tuple[int, ...],
+    executor: Any | None,
+    batches: int = 1,
+) -> list[dict[str, Any]]:
+    """Every twin of ``configs``, in ``batches`` tasks through ``executor`` (None: here)."""
+    idx = np.array_split(np.arange(len(configs)), max(1, min(batches, len(configs))))
+    tasks = [
+        ([configs[i] for i in part], periods, [seeds[i] for i in part], factors)
+        for part in idx
+        if part.size
+    ]
+    mapper = map if executor is None else executor.map
+    return [row for rows in mapper(run_twins, tasks) for row in rows]
