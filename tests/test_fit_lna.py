@@ -52,7 +52,9 @@ def test_slope_is_circular_plus_escapement_error():
     # d/dA [−k sqrt(1 − r²/A²) / A], k = 4 M_F0 / (I ω0³)
     mf, ar = c.escapement.torque_Nm, c.escapement.alpha_r_rad
     k = 4 * mf / (p.inertia * p.omega0**3)
-    expect = -k * (ar**2 / (a**4 * math.sqrt(1 - (ar / a) ** 2)) - math.sqrt(1 - (ar / a) ** 2) / a**2)
+    expect = -k * (
+        ar**2 / (a**4 * math.sqrt(1 - (ar / a) ** 2)) - math.sqrt(1 - (ar / a) ** 2) / a**2
+    )
     assert esc == pytest.approx(expect, rel=1e-5)
 
 
@@ -86,7 +88,9 @@ def test_whittle_prefers_the_true_model():
     pg = Periodogram(m.simulate(3000, np.random.default_rng(2)))
     qs = [250, 1000, 4000]
     ll = [
-        pg.loglike(linear_period_model(_clock("noise.std_Nm=0.003", f"pendulum.quality_factor={q}")))
+        pg.loglike(
+            linear_period_model(_clock("noise.std_Nm=0.003", f"pendulum.quality_factor={q}"))
+        )
         for q in qs
     ]
     assert ll[1] > ll[0] and ll[1] > ll[2]

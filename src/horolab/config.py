@@ -8,8 +8,8 @@ dataclass fields. ``escapement`` and ``noise`` have a ``kind`` that picks the cl
 from __future__ import annotations
 
 import copy
-import json
 import dataclasses
+import json
 import tomllib
 from importlib import resources
 from pathlib import Path

@@ -152,9 +152,7 @@ def run(args: argparse.Namespace) -> int:
             executor.close()
     report = {"measured": source, **result.to_dict(), "command": command_line()}
     if args.out:
-        header = (
-            "horolab twin: the model fitted to " + source["path"] + "\n" + command_line()
-        )
+        header = "horolab twin: the model fitted to " + source["path"] + "\n" + command_line()
         path = atomic_write_text(args.out, config_to_toml(result.config, header), force=args.force)
         print(f"horolab: wrote {path}", file=sys.stderr)
     if args.plot:

@@ -25,6 +25,7 @@ estimates (``fixed_length=True`` keeps the configured length).
 from __future__ import annotations
 
 import itertools
+import logging
 import math
 import time
 from dataclasses import dataclass, field
@@ -39,7 +40,7 @@ from ..seeds import seed_record, seed_sequence
 from .lna import LinearPeriodModel, Periodogram, linear_period_model
 from .params import FreeParameter, clip_inside, default_free, get_value, parse_free, with_values
 from .statistics import adev_factors, period_statistics
-from .twin import simulate_twins, twin_configs
+from .twin import engine_period_s, simulate_twins, twin_configs
 
 #: Fewer periods than this cannot separate the amplitude's relaxation from white noise.
 MIN_PERIODS = 100
@@ -122,6 +123,12 @@ def calibrate_length(config: dict[str, Any], period_s: float) -> dict[str, Any]:
     return with_values(config, {"pendulum.length_m": math.exp(log_l)})
 
 
+def _scale_length(config: dict[str, Any], period_ratio: float) -> dict[str, Any]:
+    """``config`` with the length scaled to change the period by ``period_ratio``."""
+    length = float(get_value(config, "pendulum.length_m"))
+    return with_values(config, {"pendulum.length_m": length * period_ratio**2})
+
+
 class _Posterior:
     """log posterior on the prior's scale: Whittle's likelihood, a box prior."""
 
@@ -164,8 +171,9 @@ def _maximise(post: _Posterior, u0: np.ndarray) -> np.ndarray:
     return res.x if post(res.x) >= post(best) else best
 
 
-def _sample(post: _Posterior, u_map: np.ndarray, rng: np.random.Generator, walkers: int,
-            steps: int) -> tuple[np.ndarray, dict[str, Any]]:
+def _sample(
+    post: _Posterior, u_map: np.ndarray, rng: np.random.Generator, walkers: int, steps: int
+) -> tuple[np.ndarray, dict[str, Any]]:
     import emcee
 
     k = len(post.free)
@@ -177,13 +185,20 @@ def _sample(post: _Posterior, u_map: np.ndarray, rng: np.random.Generator, walke
     sampler.run_mcmc(start, steps, progress=False)
     burn = steps // 3
     chain = sampler.get_chain(discard=burn, flat=True)
-    tau = sampler.get_autocorr_time(discard=burn, quiet=True)
+    log = logging.getLogger("emcee")
+    level = log.level
+    log.setLevel(logging.ERROR)  # a short chain's warning: its length is reported instead
+    try:
+        tau = sampler.get_autocorr_time(discard=burn, quiet=True)
+    finally:
+        log.setLevel(level)
     info = {
         "walkers": walkers,
         "steps": steps,
         "burn_in": burn,
         "acceptance": float(np.mean(sampler.acceptance_fraction)),
         "autocorrelation_steps": [float(t) for t in tau],
+        "effective_samples": float(chain.shape[0] / max(float(np.max(tau)), 1.0)),
     }
     return chain, info
 
@@ -294,7 +309,9 @@ def fit(
     cfg = config if fixed_length else calibrate_length(config, mean_period)
     pg = Periodogram(p)
     post = _Posterior(cfg, params, pg)
-    u0 = clip_inside(params, np.array([q.to_internal(float(get_value(cfg, q.key))) for q in params]))
+    u0 = clip_inside(
+        params, np.array([q.to_internal(float(get_value(cfg, q.key))) for q in params])
+    )
     u_map = _maximise(post, u0)
     if not math.isfinite(post(u_map)):
         raise HorolabError("the model cannot reproduce these periods anywhere in the prior range")
@@ -313,7 +330,9 @@ def fit(
         c_lo, c_hi = np.quantile(chain[:, i], [lo_q, hi_q])
         b_lo, b_hi = q.bounds
         edge = EDGE_FRACTION * (b_hi - b_lo)
-        at_edge = [name for name, hit in (("low", c_lo - b_lo < edge), ("high", b_hi - c_hi < edge)) if hit]
+        at_edge = [
+            name for name, hit in (("low", c_lo - b_lo < edge), ("high", b_hi - c_hi < edge)) if hit
+        ]
         parameters[q.key] = {
             "estimate": q.from_internal(u_est[i]),
             "ci_low": q.from_internal(c_lo),
@@ -330,16 +349,14 @@ def fit(
             ),
         }
     est_cfg = with_values(cfg, post.values(u_est))
+    corrections = []
     if not fixed_length:
         est_cfg = calibrate_length(est_cfg, mean_period)
-    length = float(get_value(est_cfg, "pendulum.length_m"))
-    parameters["pendulum.length_m"] = {
-        "estimate": length,
-        "ci_low": None,
-        "ci_high": None,
-        "constrained": True,
-        "note": "fixed as configured" if fixed_length else "set by the measured mean period",
-    }
+        a_star = linear_period_model(clock_from_config(est_cfg)).amplitude_rad
+        for _ in range(2):  # the engine's own period, not the linear model's
+            t_engine = engine_period_s(est_cfg, a_star)
+            corrections.append(t_engine - mean_period)
+            est_cfg = _scale_length(est_cfg, mean_period / t_engine)
     model = linear_period_model(clock_from_config(est_cfg))
     factors = adev_factors(p.size)
     measured = period_statistics(p, factors)
@@ -351,7 +368,28 @@ def fit(
     if simulate_twin:
         configs = twin_configs(est_cfg, model, twins, rng)
         twin_rows = simulate_twins(configs, p.size, list(twin_seeds), factors, executor, batches)
+        twin_mean = float(np.mean([r["statistics"]["mean_period_s"] for r in twin_rows]))
+        se = model.mean_period_se_s(p.size) * math.sqrt(1.0 + 1.0 / len(twin_rows))
+        if not fixed_length and abs(twin_mean - mean_period) > 3.0 * se:
+            # the noise moves the mean period (a biased noise: the paper's literal
+            # Maxwell–Boltzmann torque); once more with the length that removes it
+            corrections.append(twin_mean - mean_period)
+            est_cfg = _scale_length(est_cfg, mean_period / twin_mean)
+            model = linear_period_model(clock_from_config(est_cfg))
+            configs = twin_configs(est_cfg, model, twins, rng)
+            twin_rows = simulate_twins(
+                configs, p.size, list(twin_seeds), factors, executor, batches
+            )
     t_twin = time.perf_counter()
+    length = float(get_value(est_cfg, "pendulum.length_m"))
+    parameters["pendulum.length_m"] = {
+        "estimate": length,
+        "ci_low": None,
+        "ci_high": None,
+        "constrained": True,
+        "note": "fixed as configured" if fixed_length else "set by the measured mean period",
+        "period_corrections_s": corrections,
+    }
     if reference_period_s is not None:
         for r in twin_rows:
             mean = r["statistics"]["mean_period_s"]
@@ -393,6 +431,8 @@ def fit(
         },
         measured_periods_s=p,
         twin_periods_s=[np.asarray(r["periods_s"]) for r in twin_rows],
-        samples=np.array([[q.from_internal(x) for q, x in zip(params, row, strict=True)] for row in chain]),
+        samples=np.array(
+            [[q.from_internal(x) for q, x in zip(params, row, strict=True)] for row in chain]
+        ),
         loglike_max=float(post(u_map)),
     )

@@ -7,15 +7,17 @@ from typing import Any
 from .api import FitResult
 
 
-def _g(v: Any) -> str:
-    return "—" if v is None else f"{v:.4g}"
+def _g(v: Any, digits: int = 4) -> str:
+    return "—" if v is None else f"{v:.{digits}g}"
 
 
 def format_fit(result: FitResult, source: dict[str, Any] | None = None) -> str:
     """The fit as a few aligned tables: parameters, statistics, goodness of fit."""
     lines = []
     if source:
-        lines.append(f"measured: {source['path']} ({source['kind']}, {result.method['periods']} periods)")
+        lines.append(
+            f"measured: {source['path']} ({source['kind']}, {result.method['periods']} periods)"
+        )
     lines.append("parameters (estimate, 90 % interval):")
     for key, p in result.parameters.items():
         ci = f"[{_g(p['ci_low'])}, {_g(p['ci_high'])}]" if p["ci_low"] is not None else ""
@@ -24,8 +26,9 @@ def format_fit(result: FitResult, source: dict[str, Any] | None = None) -> str:
         lines.append(f"  {key:<28} {_g(p['estimate']):>11} {ci:<26}{flag}{note}")
     lines.append("statistics (measured | twin mean ± sd):")
     for row in result.statistics:
-        twin = f"{_g(row['twin'])} ± {_g(row['twin_sd'])}" if row["twin"] is not None else "—"
-        lines.append(f"  {row['name']:<28} {_g(row['measured']):>11} | {twin}")
+        d = 10 if row["name"] == "mean_period_s" else 4
+        twin = f"{_g(row['twin'], d)} ± {_g(row['twin_sd'])}" if row["twin"] is not None else "—"
+        lines.append(f"  {row['name']:<28} {_g(row['measured'], d):>13} | {twin}")
     g = result.goodness_of_fit
     lines.append(
         f"goodness of fit: {g['test']}: statistic {g['statistic']:.3g} on {g['dof']} dof, "
@@ -37,5 +40,8 @@ def format_fit(result: FitResult, source: dict[str, Any] | None = None) -> str:
         f"{m['relaxation_periods']:.4g} periods, dT/dA = {m['slope_s_per_rad']:.4g} s/rad"
     )
     t = result.timings_s
-    lines.append(f"time: {t['total']:.1f} s (maximum {t['maximum']:.1f}, sampling {t['sampling']:.1f}, twins {t['twins']:.1f})")
+    lines.append(
+        f"time: {t['total']:.1f} s (maximum {t['maximum']:.1f}, "
+        f"sampling {t['sampling']:.1f}, twins {t['twins']:.1f})"
+    )
     return "\n".join(lines)

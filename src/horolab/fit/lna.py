@@ -86,6 +86,10 @@ class LinearPeriodModel:
         # var(g (a + η/2)) with a = Σ ρ^j η_{k-1-j}: g² s_a² (1/(1−ρ²) + 1/4) (η_k is new)
         return g2 * sa2 * (1.0 / (1.0 - r * r) + 0.25) + self.white_var_s2
 
+    def mean_period_se_s(self, n: int) -> float:
+        """Standard error of the mean of n periods, s: √(S(0)/n) (the periods correlate)."""
+        return math.sqrt(float(self.spectrum(np.array([0.0]))[0]) / n)
+
     def autocovariance(self, max_lag: int) -> np.ndarray:
         """γ(0…max_lag) of the period series, s², from the spectrum (numerically)."""
         n = 1 << max(16, int(math.ceil(math.log2(8 * (max_lag + 1)))))
@@ -170,7 +174,11 @@ def linear_period_model(clock: Clock) -> LinearPeriodModel:
 
     def net_gain(a: float) -> float:
         # work per cycle: escapement + the noise's heating (½ q/I per unit time) − damping
-        return esc.energy_per_cycle_J(a) + 0.5 * q * period(a) / inertia - pend.dissipation_per_cycle_J(a)
+        return (
+            esc.energy_per_cycle_J(a)
+            + 0.5 * q * period(a) / inertia
+            - pend.dissipation_per_cycle_J(a)
+        )
 
     lo = max(esc.threshold_amplitude_rad(), 1e-9) * (1 + 1e-9)
     hi = math.pi * (1 - 1e-6)

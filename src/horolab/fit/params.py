@@ -79,7 +79,10 @@ def get_value(config: dict[str, Any], key: str) -> Any:
 
 def with_values(config: dict[str, Any], values: dict[str, float]) -> dict[str, Any]:
     """A copy of ``config`` with ``{section.key: value}`` set."""
-    cfg = {section: dict(v) if isinstance(v, dict) else copy.deepcopy(v) for section, v in config.items()}
+    cfg = {
+        section: dict(v) if isinstance(v, dict) else copy.deepcopy(v)
+        for section, v in config.items()
+    }
     for key, value in values.items():
         section, name = key.split(".", 1)
         cfg.setdefault(section, {})[name] = float(value)
@@ -91,7 +94,9 @@ def _check_key(config: dict[str, Any], key: str, what: str) -> None:
         raise HorolabError(f"{what} {key!r}: expected section.key")
     section, name = key.split(".", 1)
     if section not in SECTIONS:
-        raise HorolabError(f"{what} {key!r}: unknown section {section!r}; allowed: {', '.join(SECTIONS)}")
+        raise HorolabError(
+            f"{what} {key!r}: unknown section {section!r}; allowed: {', '.join(SECTIONS)}"
+        )
     if section in KIND_SECTIONS:
         registry, default = KIND_SECTIONS[section]
         kind = config.get(section, {}).get("kind", default)
@@ -101,7 +106,9 @@ def _check_key(config: dict[str, Any], key: str, what: str) -> None:
         keys = section_keys(section)
         where = section
     if name not in keys:
-        raise HorolabError(f"{what} {key!r}: {where} has no key {name!r}; its keys: {', '.join(keys)}")
+        raise HorolabError(
+            f"{what} {key!r}: {where} has no key {name!r}; its keys: {', '.join(keys)}"
+        )
 
 
 def _number(text: str, spec: str) -> float:
@@ -148,7 +155,9 @@ def parse_free(config: dict[str, Any], spec: str) -> FreeParameter:
         try:
             clock_from_config(with_values(config, {key: v}))
         except HorolabError as exc:
-            raise HorolabError(f"--free {spec!r}: {v:g} is outside what {key} allows ({exc})") from None
+            raise HorolabError(
+                f"--free {spec!r}: {v:g} is outside what {key} allows ({exc})"
+            ) from None
     return FreeParameter(key, float(lo), float(hi), log=lo > 0)
 
 

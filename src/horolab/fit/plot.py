@@ -47,7 +47,9 @@ def _save(fig, path: Path, force: bool) -> Path:
     return atomic_write_bytes(path, buf.getvalue(), force=force)
 
 
-def write_plots(result: FitResult, folder: str | os.PathLike[str], force: bool = False) -> list[Path]:
+def write_plots(
+    result: FitResult, folder: str | os.PathLike[str], force: bool = False
+) -> list[Path]:
     """Write the period histogram, the Allan deviation and the posterior into ``folder``."""
     import matplotlib
 
@@ -64,8 +66,14 @@ def write_plots(result: FitResult, folder: str | os.PathLike[str], force: bool =
     bins = np.histogram_bin_edges(np.concatenate([p, *twins]) if twins else p, bins=40)
     ax.hist(p, bins=bins, density=True, histtype="step", lw=2, color="k", label="measured")
     if twins:
-        ax.hist(np.concatenate(twins), bins=bins, density=True, alpha=0.4, color="C0",
-                label=f"twin ({len(twins)} clocks)")
+        ax.hist(
+            np.concatenate(twins),
+            bins=bins,
+            density=True,
+            alpha=0.4,
+            color="C0",
+            label=f"twin ({len(twins)} clocks)",
+        )
     ax.set_xlabel("period (s)")
     ax.set_ylabel("density (1/s)")
     ax.legend()
@@ -92,13 +100,23 @@ def write_plots(result: FitResult, folder: str | os.PathLike[str], force: bool =
     if samples.shape[1] >= 2:
         import corner
 
-        fig = corner.corner(samples, labels=labels, quantiles=[0.05, 0.5, 0.95], show_titles=True,
-                            axes_scale=["log" if result.parameters[k]["scale"] == "log" else "linear" for k in labels])
+        fig = corner.corner(
+            samples,
+            labels=labels,
+            quantiles=[0.05, 0.5, 0.95],
+            show_titles=True,
+            title_fmt=".3g",
+            axes_scale=[
+                "log" if result.parameters[k]["scale"] == "log" else "linear" for k in labels
+            ],
+        )
     else:
         fig, ax = plt.subplots(figsize=(6, 4))
         ax.hist(samples[:, 0], bins=50, density=True, color="C0")
         for key in ("ci_low", "estimate", "ci_high"):
-            ax.axvline(result.parameters[labels[0]][key], color="k", ls="--" if key != "estimate" else "-")
+            ax.axvline(
+                result.parameters[labels[0]][key], color="k", ls="--" if key != "estimate" else "-"
+            )
         ax.set_xlabel(labels[0])
         ax.set_ylabel("posterior density")
     out.append(_save(fig, d / PLOT_FILES["posterior"], force))

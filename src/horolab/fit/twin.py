@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from ..config import clock_from_config
-from ..simulate import simulate_ensemble
+from ..simulate import simulate, simulate_ensemble
 from .lna import LinearPeriodModel
-from .params import with_values
+from .params import NOISE_STRENGTH_KEYS, with_values
 from .statistics import period_statistics
 
 
@@ -36,6 +36,25 @@ def twin_configs(
         cfg["integration"]["start"] = "amplitude"
         out.append(cfg)
     return out
+
+
+def engine_period_s(config: dict[str, Any], amplitude_rad: float) -> float:
+    """The engine's noiseless period of ``config`` at ``amplitude_rad``, s.
+
+    The linear model's period (the exact free period plus Airy's first-order escapement
+    error) misses the escapement's error at second order in the amplitude and the
+    integrator's own; this is the fixed-step engine's, with the noise's strength
+    scaled by 1e-12 (the same compiled kernel as the twins), over a few periods.
+    """
+    cfg = with_values(config, {"integration.initial_amplitude_rad": amplitude_rad})
+    cfg["integration"]["start"] = "amplitude"
+    cfg["integration"]["transient_periods"] = 1
+    noise = cfg.get("noise", {})
+    for key in NOISE_STRENGTH_KEYS.get(noise.get("kind", "none"), ()):
+        if noise.get(key) is not None:
+            noise[key] = noise[key] * (1e-12 if key != "intensity_N2m2s" else 1e-24)
+    result = simulate(clock_from_config(cfg), periods=4, seed=0, progress=False)
+    return float(np.mean(result.periods["period_s"]))
 
 
 def run_twins(task: tuple) -> list[dict[str, Any]]:
