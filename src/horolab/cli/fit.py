@@ -111,10 +111,12 @@ def run(args: argparse.Namespace) -> int:
     from ..config import config_to_toml
     from ..fit import fit
     from ..fit.format import format_fit
+    from ..fit.params import free_parameters
     from ..io import atomic_write_text, check_writable, to_json
 
     _check_args(args)
     cfg = config_from_args(args)
+    free_parameters(cfg, args.free or None)  # every key and range checked before the work
     if args.out:
         check_writable(args.out, args.force)
     if args.plot:

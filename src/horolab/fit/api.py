@@ -38,7 +38,7 @@ from ..config import clock_from_config
 from ..errors import HorolabError
 from ..seeds import seed_record, seed_sequence
 from .lna import LinearPeriodModel, Periodogram, linear_period_model
-from .params import FreeParameter, clip_inside, default_free, get_value, parse_free, with_values
+from .params import FreeParameter, clip_inside, free_parameters, get_value, with_values
 from .statistics import adev_factors, period_statistics
 from .twin import engine_period_s, simulate_twins, twin_configs
 
@@ -46,8 +46,9 @@ from .twin import engine_period_s, simulate_twins, twin_configs
 MIN_PERIODS = 100
 #: The posterior interval reported (5–95 %).
 CI_LEVEL = 0.90
-#: An interval within this fraction of the prior's width from an edge is not constrained.
-EDGE_FRACTION = 0.02
+#: An interval end within this fraction of the prior's width from its edge is not bounded
+#: by the data there (a flat posterior's 5–95 % interval ends 5 % from each edge).
+EDGE_FRACTION = 0.10
 #: Frequency bands of the spectral goodness-of-fit test (at most).
 GOF_BANDS = 16
 
@@ -105,22 +106,22 @@ def calibrate_length(config: dict[str, Any], period_s: float) -> dict[str, Any]:
         When no length within a factor 10 of the configured one gives that period.
     """
     length0 = float(get_value(config, "pendulum.length_m"))
-
-    def miss(log_l: float) -> float:
-        cfg = with_values(config, {"pendulum.length_m": math.exp(log_l)})
-        return linear_period_model(clock_from_config(cfg)).period_s - period_s
-
-    lo, hi = math.log(length0 / 10), math.log(length0 * 10)
+    cfg = config
     try:
-        if miss(lo) * miss(hi) > 0:
+        for _ in range(12):  # T ∝ √L but for the amplitude's small part: a few rounds
+            t = linear_period_model(clock_from_config(cfg)).period_s
+            cfg = _scale_length(cfg, period_s / t)
+            if abs(t - period_s) <= 1e-14 * period_s:
+                break
+        length = float(get_value(cfg, "pendulum.length_m"))
+        if not length0 / 10 < length < length0 * 10:
             raise ValueError
-        log_l = optimize.brentq(miss, lo, hi, xtol=1e-14, rtol=1e-14)
     except (ValueError, HorolabError):
         raise HorolabError(
             f"no pendulum length within 10x of {length0:g} m gives the measured mean period "
             f"{period_s:g} s with this model"
         ) from None
-    return with_values(config, {"pendulum.length_m": math.exp(log_l)})
+    return cfg
 
 
 def _scale_length(config: dict[str, Any], period_ratio: float) -> dict[str, Any]:
@@ -297,11 +298,7 @@ def fit(
     t_start = time.perf_counter()
     p = _check_periods(periods_s)
     clock_from_config(config)
-    specs = free if free else default_free(config)
-    params = [parse_free(config, s) for s in specs]
-    keys = [q.key for q in params]
-    if len(set(keys)) != len(keys):
-        raise HorolabError(f"a key is freed twice: {', '.join(keys)}")
+    params = free_parameters(config, free)
     ss = seed_sequence(seed)
     rng = np.random.Generator(np.random.PCG64(ss.spawn(1)[0]))
     twin_seeds = ss.spawn(twins)

@@ -187,3 +187,18 @@ def clip_inside(free: list[FreeParameter], u: np.ndarray) -> np.ndarray:
         pad = 1e-6 * (hi - lo)
         out[i] = min(max(out[i], lo + pad), hi - pad)
     return out
+
+
+def free_parameters(config: dict[str, Any], specs: list[str] | None) -> list[FreeParameter]:
+    """The :class:`FreeParameter` list for ``specs`` (default: :func:`default_free`).
+
+    Raises
+    ------
+    HorolabError
+        As :func:`parse_free`, or when a key is freed twice.
+    """
+    params = [parse_free(config, s) for s in (specs or default_free(config))]
+    keys = [q.key for q in params]
+    if len(set(keys)) != len(keys):
+        raise HorolabError(f"a key is freed twice: {', '.join(keys)}")
+    return params

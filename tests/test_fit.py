@@ -1,0 +1,188 @@
+"""``horolab fit``: recovery of known parameters, honest intervals, the twin, bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from horolab.cli import main
+from horolab.config import apply_set, clock_from_config, load_config_file, load_preset
+from horolab.fit import fit, linear_period_model
+
+TRUTH = {"noise.std_Nm": 1e-3, "pendulum.quality_factor": 4000.0}
+
+
+def _config(*sets: str) -> dict:
+    cfg = load_preset("fig5")
+    for s in sets:
+        cfg = apply_set(cfg, s)
+    return cfg
+
+
+def test_intervals_cover_the_truth_on_the_models_own_law():
+    """Twelve series from the linear model (an independent ARMA generator) at the
+    truth, each fitted from a start away from it: each 90 % interval holds the truth
+    in at least 8 of 12 (P(≤ 7) = 0.4 % for honest intervals), and every interval is
+    constrained (the fig5 clock's amplitude channel makes Q identifiable)."""
+    cfg = _config()
+    model = linear_period_model(clock_from_config(cfg))
+    start = _config("noise.std_Nm=0.003", "pendulum.quality_factor=1000")
+    covered = dict.fromkeys(TRUTH, 0)
+    for trial in range(12):
+        periods = model.simulate(1000, np.random.default_rng(100 + trial))
+        r = fit(periods, start, seed=trial, steps=200, walkers=12, simulate_twin=False)
+        for key, truth in TRUTH.items():
+            p = r.parameters[key]
+            assert p["constrained"], (key, p)
+            covered[key] += p["ci_low"] <= truth <= p["ci_high"]
+    assert min(covered.values()) >= 8, covered
+
+
+def test_an_unidentifiable_parameter_says_so():
+    """A chronometer (no escapement error) with a small swing at low Q: the amplitude's
+    memory (≈ Q/2π periods) feeds too little into the period through the circular
+    error alone, so only q/A*² is seen, and Q's interval is the prior's."""
+    cfg = _config(
+        "escapement.kind=chronometer",
+        "escapement.torque_Nm=0.01",
+        "escapement.half_width_rad=0.02",
+        "pendulum.quality_factor=100",
+        "noise.std_Nm=0.003",
+    )
+    model = linear_period_model(clock_from_config(cfg))
+    ac = model.autocovariance(1)
+    assert ac[1] / ac[0] < 1e-3  # the periods are all but independent
+    periods = model.simulate(1000, np.random.default_rng(5))
+    free = ["noise.std_Nm", "pendulum.quality_factor=50:500"]
+    r = fit(periods, cfg, free, seed=1, steps=200, walkers=12, simulate_twin=False)
+    q = r.parameters["pendulum.quality_factor"]
+    assert not q["constrained"] and "prior" in q["note"]
+
+
+def test_goodness_of_fit_rejects_a_wrong_model():
+    """Periods with a slow wander the model cannot make (a drift of the rate) are
+    rejected, while the model's own series is not."""
+    cfg = _config()
+    model = linear_period_model(clock_from_config(cfg))
+    rng = np.random.default_rng(9)
+    good = model.simulate(2000, rng)
+    sd = math.sqrt(model.period_variance_s2())
+    bad = good + 3 * sd * np.sin(np.arange(2000) * 2 * np.pi / 50)
+    ok = fit(good, cfg, seed=1, steps=150, walkers=12, simulate_twin=False).goodness_of_fit
+    ko = fit(bad, cfg, seed=1, steps=150, walkers=12, simulate_twin=False).goodness_of_fit
+    assert ok["p_value"] > 0.01
+    assert ko["p_value"] < 1e-4
+
+
+@pytest.fixture(scope="module")
+def small_clock(tmp_path_factory):
+    """A quick clock (T ≈ 1 s, Q = 300, strong noise) simulated in full: the 'measured' data."""
+    d = tmp_path_factory.mktemp("fit")
+    sets = [
+        "pendulum.length_m=0.25",
+        "pendulum.quality_factor=300",
+        "noise.std_Nm=0.01",
+        "escapement.torque_Nm=0.001",
+    ]
+    args = ["simulate", "--preset", "fig5", "--periods", "400", "--seed", "3"]
+    for s in sets:
+        args += ["--set", s]
+    assert main([*args, "--out", str(d / "m.csv")]) == 0
+    return d, sets
+
+
+def test_fit_command_end_to_end(small_clock, capsys):
+    """The full path: a simulated clock fitted from a starting model 3x off, the truth
+    inside the intervals, the twin's statistics within the twins' spread of the
+    measured ones, and a TOML twin that simulate reads."""
+    d, sets = small_clock
+    start = [s for s in sets if not s.startswith(("noise", "pendulum.quality"))]
+    start += ["noise.std_Nm=0.03", "pendulum.quality_factor=100"]
+    args = ["fit", str(d / "m.csv"), "--preset", "fig5", "--seed", "2", "--twins", "8"]
+    args += ["--steps", "200", "--json", "--out", str(d / "twin.toml"), "--plot", str(d / "plots")]
+    for s in start:
+        args += ["--set", s]
+    capsys.readouterr()
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    std = out["parameters"]["noise.std_Nm"]
+    assert std["ci_low"] <= 0.01 <= std["ci_high"]
+    q = out["parameters"]["pendulum.quality_factor"]
+    assert q["ci_low"] <= 300 <= q["ci_high"]
+    assert out["parameters"]["pendulum.length_m"]["estimate"] == pytest.approx(0.25, rel=1e-3)
+    names = {row["name"] for row in out["statistics"]}
+    assert {"mean_period_s", "std_period_s", "excess_kurtosis", "lag1_autocorrelation"} <= names
+    assert sum(n.startswith("adev_m") for n in names) >= 3
+    for row in out["statistics"]:
+        if row["name"] in ("std_period_s", "adev_m1", "adev_m4"):
+            assert abs(row["measured"] - row["twin"]) < 4 * row["twin_sd"], row
+    assert {"statistic", "dof", "p_value"} <= set(out["goodness_of_fit"])
+    assert sorted(p.name for p in (d / "plots").iterdir()) == [
+        "fit_adev.png",
+        "fit_histogram.png",
+        "fit_posterior.png",
+    ]
+    twin = load_config_file(d / "twin.toml")
+    assert twin["noise"]["std_Nm"] == pytest.approx(std["estimate"])
+    assert main(["simulate", "--config", str(d / "twin.toml"), "--periods", "5", "--json"]) == 0
+
+
+def test_same_seed_same_fit_with_workers(small_clock, capsys):
+    """The twins through local worker processes give the same numbers as in-process."""
+    d, _ = small_clock
+    base = ["fit", str(d / "m.csv"), "--preset", "fig5", "--seed", "4", "--twins", "4"]
+    base += ["--steps", "60", "--json", "--set", "pendulum.length_m=0.25"]
+    outs = []
+    for extra in ([], ["--workers", "2"]):
+        capsys.readouterr()
+        assert main(base + extra) == 0
+        outs.append(json.loads(capsys.readouterr().out))
+    assert outs[0]["statistics"] == outs[1]["statistics"]
+    assert outs[0]["parameters"] == outs[1]["parameters"]
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (["--free", "noise.bogus"], "has no key 'bogus'"),
+        (["--free", "pendulum.quality_factor=-5:10"], "outside what"),
+        (["--free", "pendulum.quality_factor=10:5"], "LO < HI"),
+        (["--free", "pendulum.quality_factor=a:5"], "not a number"),
+        (["--free", "pendulum.length_m"], "--fixed-length"),
+        (["--free", "noise.kind"], "has no key 'kind'"),
+        (["--free", "escapement.form"], "is not a number"),
+        (["--set", "noise.kind=none"], "no noise to fit"),
+        (["--set", "noise.kind=gas"], "cannot be fitted"),
+        (["--twins", "1"], "--twins"),
+        (["--steps", "0"], "--steps"),
+        (["--workers", "0"], "--workers"),
+        (["--reference-period", "-1"], "--reference-period"),
+        (["--free", "pendulum.quality_factor", "--free", "pendulum.quality_factor"], "twice"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(small_clock, capsys, extra, needle):
+    d, _ = small_clock
+    capsys.readouterr()
+    assert main(["fit", str(d / "m.csv"), "--preset", "fig5", *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err, err
+
+
+def test_too_few_periods_and_unwritable_outputs(tmp_path, capsys):
+    short = tmp_path / "short.csv"
+    short.write_text("period_s\n" + "\n".join(str(2 + 1e-6 * i) for i in range(50)) + "\n")
+    cases = [
+        ([str(short)], "too few to fit"),
+        ([str(tmp_path / "missing.csv")], "missing.csv"),
+        ([str(short), "--out", str(tmp_path / "no" / "twin.toml")], "twin.toml"),
+    ]
+    (tmp_path / "plotfile").write_text("x")
+    cases.append(([str(short), "--plot", str(tmp_path / "plotfile")], "not a directory"))
+    for args, needle in cases:
+        capsys.readouterr()
+        assert main(["fit", *args]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and needle in err, err
