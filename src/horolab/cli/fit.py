@@ -111,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
     from ..config import config_to_toml
     from ..fit import fit
     from ..fit.format import format_fit
+    from ..fit.api import check_periods
     from ..fit.params import free_parameters
     from ..io import atomic_write_text, check_writable, to_json
 
@@ -124,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
 
         check_plot_dir(args.plot, args.force)
     periods, source = load_measured(args)
+    periods = check_periods(periods)
     executor = None
     if args.scheduler:
         from ..sweep import DaskExecutor

@@ -233,7 +233,7 @@ def rate_s_per_day(mean_period_s: float, reference_period_s: float) -> float:
     return 86400.0 * (reference_period_s - mean_period_s) / mean_period_s
 
 
-def _check_periods(periods_s: Any) -> np.ndarray:
+def check_periods(periods_s: Any) -> np.ndarray:
     try:
         p = np.asarray(periods_s, dtype=float).ravel()
     except (TypeError, ValueError):
@@ -296,7 +296,7 @@ def fit(
         allow, or a model without a steady swing.
     """
     t_start = time.perf_counter()
-    p = _check_periods(periods_s)
+    p = check_periods(periods_s)
     clock_from_config(config)
     params = free_parameters(config, free)
     ss = seed_sequence(seed)
