@@ -177,7 +177,7 @@ def test_too_few_periods_and_unwritable_outputs(tmp_path, capsys):
     cases = [
         ([str(short)], "too few to fit"),
         ([str(tmp_path / "missing.csv")], "missing.csv"),
-        ([str(short), "--out", str(tmp_path / "no" / "twin.toml")], "twin.toml"),
+        ([str(short), "--out", str(tmp_path / "no" / "twin.toml")], "does not exist"),
     ]
     (tmp_path / "plotfile").write_text("x")
     cases.append(([str(short), "--plot", str(tmp_path / "plotfile")], "not a directory"))

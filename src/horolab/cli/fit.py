@@ -110,8 +110,8 @@ def load_measured(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     from ..config import config_to_toml
     from ..fit import fit
-    from ..fit.format import format_fit
     from ..fit.api import check_periods
+    from ..fit.format import format_fit
     from ..fit.params import free_parameters
     from ..io import atomic_write_text, check_writable, to_json
 
