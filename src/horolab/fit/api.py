@@ -34,10 +34,11 @@ from typing import Any
 import numpy as np
 from scipy import optimize, stats
 
-from ..config import clock_from_config
+from ..config import clock_from_config, clock_to_config
 from ..errors import HorolabError
+from ..model import Clock
 from ..seeds import seed_record, seed_sequence
-from .lna import LinearPeriodModel, Periodogram, linear_period_model
+from .lna import LinearPeriodModel, Periodogram, linear_period_model, validity
 from .params import FreeParameter, clip_inside, free_parameters, get_value, with_values
 from .statistics import adev_factors, period_statistics
 from .twin import engine_period_s, simulate_twins, twin_configs
@@ -252,7 +253,7 @@ def check_periods(periods_s: Any) -> np.ndarray:
 
 def fit(
     periods_s: Any,
-    config: dict[str, Any],
+    config: dict[str, Any] | Clock,
     free: list[str] | None = None,
     *,
     seed: int | None = None,
@@ -270,8 +271,9 @@ def fit(
     Parameters
     ----------
     periods_s : the measured periods, s (at least :data:`MIN_PERIODS`).
-    config : the model's configuration (a preset or file with ``--set`` applied, as
-        from :func:`horolab.config.resolve_config`).
+    config : the model: a :class:`~horolab.model.Clock`, or its configuration (a
+        preset or file with ``--set`` applied, as from
+        :func:`horolab.config.resolve_config`).
     free : ``section.key`` or ``section.key=LO:HI`` strings (see
         :mod:`horolab.fit.params`); default: the noise's strength and
         ``pendulum.quality_factor``.
@@ -297,6 +299,8 @@ def fit(
     """
     t_start = time.perf_counter()
     p = check_periods(periods_s)
+    if isinstance(config, Clock):
+        config = clock_to_config(config)
     clock_from_config(config)
     params = free_parameters(config, free)
     ss = seed_sequence(seed)
@@ -354,7 +358,9 @@ def fit(
             t_engine = engine_period_s(est_cfg, a_star)
             corrections.append(t_engine - mean_period)
             est_cfg = _scale_length(est_cfg, mean_period / t_engine)
-    model = linear_period_model(clock_from_config(est_cfg))
+    est_clock = clock_from_config(est_cfg)
+    model = linear_period_model(est_clock)
+    warning = validity(model, est_clock.escapement.threshold_amplitude_rad())
     factors = adev_factors(p.size)
     measured = period_statistics(p, factors)
     if reference_period_s is not None:
@@ -417,6 +423,8 @@ def fit(
             "twins": len(twin_rows),
             "twin_start": "amplitude drawn from the linear model's stationary law",
             "length": "fixed" if fixed_length else "calibrated to the measured mean period",
+            "linear_model_valid": not warning,
+            "linear_model_warning": warning,
             **sampler_info,
         },
         seed=seed_record(ss),

@@ -39,6 +39,8 @@ def format_fit(result: FitResult, source: dict[str, Any] | None = None) -> str:
         f"linear model: A* = {m['amplitude_rad']:.4g} rad, amplitude memory "
         f"{m['relaxation_periods']:.4g} periods, dT/dA = {m['slope_s_per_rad']:.4g} s/rad"
     )
+    if result.method.get("linear_model_warning"):
+        lines.append(f"WARNING: {result.method['linear_model_warning']}")
     t = result.timings_s
     lines.append(
         f"time: {t['total']:.1f} s (maximum {t['maximum']:.1f}, "

@@ -69,6 +69,11 @@ class LinearPeriodModel:
         return self.phase_var_s2 + g * g * self.amplitude_var_rad2 / 12.0
 
     @property
+    def amplitude_sd_rad(self) -> float:
+        """The stationary spread of the amplitude, √(s_a² / (1 − ρ²)), rad."""
+        return math.sqrt(self.amplitude_var_rad2 / (1.0 - self.rho**2))
+
+    @property
     def relaxation_periods(self) -> float:
         """1 / (1 − ρ): how many periods the amplitude remembers a kick."""
         return 1.0 / (1.0 - self.rho)
@@ -116,7 +121,33 @@ class LinearPeriodModel:
         d = asdict(self)
         d["white_var_s2"] = self.white_var_s2
         d["relaxation_periods"] = self.relaxation_periods
+        d["amplitude_sd_rad"] = self.amplitude_sd_rad
         return d
+
+
+#: The linear model holds while the amplitude wanders by less than this fraction of itself.
+VALID_AMPLITUDE_SPREAD = 0.1
+
+
+def validity(model: LinearPeriodModel, threshold_rad: float) -> str:
+    """Why the linear model does not hold for this clock, or "" where it does.
+
+    It is first order in the noise: the amplitude's spread must be small against the
+    amplitude, and the swing must stay clear of the escapement's threshold.
+    """
+    a, sd = model.amplitude_rad, model.amplitude_sd_rad
+    if sd > VALID_AMPLITUDE_SPREAD * a:
+        return (
+            f"the amplitude wanders by {sd / a:.0%} of itself (more than "
+            f"{VALID_AMPLITUDE_SPREAD:.0%}): the linear-noise model does not hold, so the "
+            "intervals are not to be trusted; compare the twin's statistics"
+        )
+    if a - 4 * sd < threshold_rad:
+        return (
+            "the swing comes within 4 sd of the escapement's threshold: the clock may stop, "
+            "which the linear-noise model does not know"
+        )
+    return ""
 
 
 def noise_intensity(clock: Clock) -> float:
