@@ -186,3 +186,25 @@ def test_too_few_periods_and_unwritable_outputs(tmp_path, capsys):
         assert main(["fit", *args]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and needle in err, err
+
+
+def test_fit_reads_a_recording(small_clock, tmp_path, capsys):
+    """A recording made from the simulated clock's own ticks (synth-audio) is read as
+    listen reads it, and its fit finds the noise that made the ticks."""
+    d, sets = small_clock
+    args = ["simulate", "--preset", "fig5", "--periods", "300", "--seed", "8"]
+    for s in sets:
+        args += ["--set", s]
+    ticks, wav = tmp_path / "ticks.csv", tmp_path / "clock.wav"
+    assert main([*args, "--ticks-out", str(ticks)]) == 0
+    assert main(["synth-audio", str(wav), "--ticks", str(ticks), "--seed", "1"]) == 0
+    capsys.readouterr()
+    fit_args = ["fit", str(wav), "--preset", "fig5", "--seed", "3", "--twins", "4"]
+    fit_args += ["--steps", "150", "--json", "--set", "pendulum.length_m=0.25"]
+    fit_args += ["--set", "escapement.torque_Nm=0.001"]
+    assert main(fit_args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["measured"]["kind"].startswith("recording")
+    assert out["method"]["periods"] >= 250
+    std = out["parameters"]["noise.std_Nm"]
+    assert std["ci_low"] <= 0.01 <= std["ci_high"]
