@@ -157,3 +157,21 @@ def test_any_object_with_map_works(reference, base):
 
     result = sweep(base, GRID, PERIODS, SEED, repeats=2, executor=Builtin())
     assert_same_rows(result.rows(), reference.rows())
+
+
+def test_fit_twins_identical_on_dask_and_local_processes(base, pool, dask_address):
+    """A fit's twins through local processes or a Dask cluster: the same numbers."""
+    from horolab.config import clock_from_config
+    from horolab.fit import fit, linear_period_model
+
+    periods = linear_period_model(clock_from_config(base)).simulate(
+        120, np.random.default_rng(3)
+    )
+    kw = {"seed": 5, "twins": 4, "steps": 20, "batches": 2}
+    here = fit(periods, base, **kw)
+    with DaskExecutor(dask_address) as ex:
+        on_dask = fit(periods, base, executor=ex, **kw)
+    in_pool = fit(periods, base, executor=pool, **kw)
+    for other in (on_dask, in_pool):
+        assert other.statistics == here.statistics
+        assert other.parameters == here.parameters
