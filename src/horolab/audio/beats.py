@@ -85,6 +85,10 @@ class BeatTable:
     amplitude : peak size relative to a typical tick of the same side (robust) or the
         peak sample value (paper).
     rejected : True for ticks rejected as timing outliers (kept in the table, not used).
+    lift_time_s : time from the first to the last sound of the beat, s (NaN where not
+        measured; None when the lift time was not looked for).
+    amplitude_deg : balance amplitude from the lift time and the lift angle, degrees
+        (None without a lift angle).
     """
 
     time_s: np.ndarray
@@ -94,6 +98,8 @@ class BeatTable:
     quality: np.ndarray
     amplitude: np.ndarray
     rejected: np.ndarray
+    lift_time_s: np.ndarray | None = None
+    amplitude_deg: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.time_s.size)
@@ -108,6 +114,8 @@ class BeatTable:
             "quality": self.quality,
             "amplitude": self.amplitude,
             "rejected": self.rejected.astype(bool),
+            **({} if self.lift_time_s is None else {"lift_time_ms": 1e3 * self.lift_time_s}),
+            **({} if self.amplitude_deg is None else {"amplitude_deg": self.amplitude_deg}),
         }
 
     @property

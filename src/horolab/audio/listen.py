@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -19,6 +19,14 @@ from ..errors import HorolabError
 from .beats import BeatSummary, BeatTable, PeriodTable, same_side_periods, summarize
 from .detect_paper import PaperSettings, detect_paper
 from .detect_robust import RobustSettings, detect_robust
+from .lift import (
+    AmplitudeSummary,
+    LiftMeasurement,
+    LiftSettings,
+    check_lift_angle,
+    measure_lift,
+    summarize_amplitude,
+)
 from .read import AudioInfo, Excerpt, audio_info, select_span
 
 METHODS = ("robust", "paper")
@@ -42,6 +50,8 @@ class ListenResult:
     diagnostics : what the method found on the way (beat estimate, templates, threshold
         scan, …).
     excerpt : a few beats of the signal, for plots.
+    amplitude : lift time and balance amplitude (:class:`~horolab.audio.lift.AmplitudeSummary`).
+    lift : the sounds inside the beats and every beat's lift time (None when not looked for).
     """
 
     info: AudioInfo
@@ -56,6 +66,8 @@ class ListenResult:
     settings: dict[str, Any]
     diagnostics: dict[str, Any] = field(repr=False)
     excerpt: Excerpt | None = field(default=None, repr=False)
+    amplitude: AmplitudeSummary | None = None
+    lift: LiftMeasurement | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
         """The summary with the file, channel, span and threshold: what ``--json`` prints."""
@@ -68,6 +80,8 @@ class ListenResult:
             analysed_duration_s=self.duration_s,
             threshold=self.threshold,
         )
+        if self.amplitude is not None:
+            d.update(self.amplitude.to_dict())
         return d
 
     def metadata(self, command: str | None = None) -> dict[str, Any]:
@@ -86,6 +100,10 @@ class ListenResult:
             "summary": self.summary.to_dict(),
             "diagnostics": self.diagnostics,
         }
+        if self.amplitude is not None:
+            meta["amplitude"] = self.amplitude.to_dict()
+        if self.lift is not None:
+            meta["lift"] = {"sounds_s": self.lift.sounds, **self.lift.diagnostics}
         if command is not None:
             meta["command"] = command
         return meta
@@ -100,6 +118,9 @@ def listen(
     duration_s: float | None = None,
     settings: RobustSettings | PaperSettings | None = None,
     progress: bool | None = None,
+    lift_angle_deg: float | None = None,
+    calibre: str | None = None,
+    lift: bool | LiftSettings = True,
 ) -> ListenResult:
     """Measure the clock in a recording.
 
@@ -114,6 +135,10 @@ def listen(
     start_s, duration_s : analyse only this part, s.
     settings : :class:`RobustSettings` or :class:`PaperSettings` matching ``method``.
     progress : show progress bars (None: on a terminal).
+    lift_angle_deg : the movement's lift angle, degrees in (0, 120]: gives the amplitude.
+    calibre : a calibre of :data:`horolab.audio.calibres.CALIBRES` whose lift angle to use.
+    lift : measure the lift time of every beat (True, or :class:`LiftSettings`; False:
+        skip it, no amplitude).
 
     Raises
     ------
@@ -129,6 +154,16 @@ def listen(
         and nominal_period_s > 0
     ):
         raise HorolabError(f"nominal period = {nominal_period_s} s must be a number > 0")
+    calibre_name = None
+    if calibre is not None:
+        from .calibres import calibre as find_calibre
+
+        if lift_angle_deg is not None:
+            raise HorolabError("give a lift angle or a calibre, not both")
+        c = find_calibre(calibre)
+        lift_angle_deg, calibre_name = c.lift_angle_deg, c.name
+    if lift_angle_deg is not None:
+        lift_angle_deg = check_lift_angle(lift_angle_deg)
     info = audio_info(path)
     span = select_span(info, channel, start_s, duration_s)
     if method == "robust":
@@ -152,17 +187,30 @@ def listen(
         beats_missed=det.beats_missed,
         periods_rejected=int(det.diagnostics.get("periods_rejected", 0)),
     )
+    lift_m = None
+    beats = det.beats
+    if lift is not False and math.isfinite(summary.mean_period_s):
+        lst = lift if isinstance(lift, LiftSettings) else LiftSettings()
+        hp = st.highpass_hz if isinstance(st, RobustSettings) else RobustSettings().highpass_hz
+        lift_m = measure_lift(span, beats, hp, summary.mean_beat_interval_s, lst)
+    amp_summary, amp = summarize_amplitude(
+        lift_m, summary.mean_period_s, lift_angle_deg, calibre_name, beats.accepted
+    )
+    if lift_m is not None:
+        beats = replace(beats, lift_time_s=lift_m.lift_time_s, amplitude_deg=amp)
     return ListenResult(
         info=info,
         method=method,
         channel=span.channel,
         start_s=span.start_s,
         duration_s=span.duration_s,
-        beats=det.beats,
+        beats=beats,
         periods=periods,
         summary=summary,
         threshold=threshold,
         settings=st.to_dict(),
         diagnostics=det.diagnostics,
         excerpt=det.excerpt,
+        amplitude=amp_summary,
+        lift=lift_m,
     )

@@ -92,6 +92,96 @@ class TickSound:
 
 
 @dataclass(frozen=True)
+class BeatSounds:
+    """A watch's beat as a timegrapher hears it: unlock, impulse and drop.
+
+    As the balance swings through its centre its impulse jewel enters the fork (the
+    **unlock**, the first sound), the escape wheel's tooth lands on the pallet's impulse
+    face (the **impulse**) and, once the balance has turned through the lift angle λ, the
+    tooth drops and the lever hits its banking (the **drop**, the last sound). For
+    harmonic motion ``θ(t) = A·sin(2πt/T)`` the balance turns from −λ/2 to +λ/2 in the
+    lift time ``t_l = (T/π)·arcsin(λ/(2A))``; the drop sounds ``t_l`` after the unlock.
+    A beat's time is the onset of its first sound, the unlock.
+
+    Attributes
+    ----------
+    amplitude_deg : the balance amplitude A, degrees (λ/2 < A <= 360).
+    lift_angle_deg : the lift angle λ, degrees (0 < λ <= 120).
+    period_s : the balance period T (two beats), s: 7200/bph.
+    impulse_fraction : the impulse sounds at this fraction of the lift time.
+    heights : peaks of the unlock, impulse and drop sounds, relative to each other (the
+        beat is scaled so that its loudest sound has peak 1).
+    unlock, impulse, drop : the three sounds.
+    """
+
+    amplitude_deg: float = 280.0
+    lift_angle_deg: float = 52.0
+    period_s: float = 0.25
+    impulse_fraction: float = 0.35
+    heights: tuple[float, float, float] = (0.7, 0.4, 1.0)
+    unlock: TickSound = field(default_factory=lambda: TickSound(5000.0, 0.0004))
+    impulse: TickSound = field(default_factory=lambda: TickSound(3500.0, 0.0004))
+    drop: TickSound = field(default_factory=lambda: TickSound(4200.0, 0.0006))
+
+    def __post_init__(self) -> None:
+        _finite("lift angle (deg)", self.lift_angle_deg, 0.0, lo_open=True)
+        if self.lift_angle_deg > 120:
+            raise HorolabError(f"lift angle = {self.lift_angle_deg} deg must be in (0, 120]")
+        _finite("balance amplitude (deg)", self.amplitude_deg, 0.5 * self.lift_angle_deg, True)
+        if self.amplitude_deg > 360:
+            raise HorolabError(f"balance amplitude = {self.amplitude_deg} deg must be <= 360")
+        _finite("balance period (s)", self.period_s, 0.0, lo_open=True)
+        _finite("impulse fraction", self.impulse_fraction, 0.0)
+        if self.impulse_fraction >= 1:
+            raise HorolabError(f"impulse fraction = {self.impulse_fraction} must be < 1")
+        if len(self.heights) != 3:
+            raise HorolabError("heights must be three numbers (unlock, impulse, drop)")
+        for h in self.heights:
+            _finite("sound height", h, 0.0)
+        if max(self.heights) <= 0:
+            raise HorolabError("at least one of the three sounds must have a height > 0")
+
+    @property
+    def lift_time_s(self) -> float:
+        """``t_l = (T/π)·arcsin(λ/(2A))``, s."""
+        x = self.lift_angle_deg / (2.0 * self.amplitude_deg)
+        return self.period_s / math.pi * math.asin(x)
+
+    @property
+    def offsets_s(self) -> tuple[float, float, float]:
+        """Onsets of the unlock, impulse and drop after the beat's time, s."""
+        tl = self.lift_time_s
+        return 0.0, self.impulse_fraction * tl, tl
+
+    @property
+    def frequency_hz(self) -> float:
+        """The highest of the three sounds' frequencies, Hz."""
+        return max(s.frequency_hz for s in (self.unlock, self.impulse, self.drop))
+
+    @property
+    def duration_s(self) -> float:
+        return max(o + s.duration_s for o, s in zip(self.offsets_s, self._sounds(), strict=True))
+
+    def _sounds(self) -> tuple[TickSound, TickSound, TickSound]:
+        return self.unlock, self.impulse, self.drop
+
+    def waveform(self, t_s: np.ndarray) -> np.ndarray:
+        """The beat at times ``t_s`` after its unlock; the loudest sound has peak 1."""
+        t = np.asarray(t_s, dtype=np.float64)
+        top = max(self.heights)
+        y = np.zeros(t.shape)
+        for o, h, s in zip(self.offsets_s, self.heights, self._sounds(), strict=True):
+            if h > 0:
+                y += (h / top) * s.waveform(t - o)
+        return y
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["lift_time_s"] = self.lift_time_s
+        return d
+
+
+@dataclass(frozen=True)
 class SynthSettings:
     """How to render a recording.
 
@@ -104,6 +194,8 @@ class SynthSettings:
         paper's recording, where the two pallets' ticks are of unequal height.
     amplitude_jitter : relative standard deviation of each tick's peak (log-normal).
     tick : the sound of a right tick; ``left_tick`` that of a left one (default: same).
+    beat_sounds : when given, every beat (both sides) is rendered as the three sounds of
+        a watch (:class:`BeatSounds`) instead of ``tick``/``left_tick``.
     drop_probability : chance that a tick is silent.
     knock_rate_hz : mean rate of knocks (a thud and a crack, Poisson in time), 1/s.
     knock_amplitude : range of knock peaks, in units of ``amplitude``.
@@ -120,6 +212,7 @@ class SynthSettings:
     amplitude_jitter: float = 0.1
     tick: TickSound = field(default_factory=TickSound)
     left_tick: TickSound | None = None
+    beat_sounds: BeatSounds | None = None
     drop_probability: float = 0.0
     knock_rate_hz: float = 0.0
     knock_amplitude: tuple[float, float] = (3.0, 10.0)
@@ -153,7 +246,7 @@ class SynthSettings:
         _finite("burst rate (1/s)", self.burst_rate_hz, 0.0)
         _finite("burst duration (s)", self.burst_duration_s, 0.0, lo_open=True)
         _finite("burst amplitude", self.burst_amplitude, 0.0)
-        for t in (self.tick, self.left_tick):
+        for t in (self.tick, self.left_tick, self.beat_sounds):
             if t is not None and t.frequency_hz >= 0.5 * self.sample_rate_hz:
                 raise HorolabError(
                     f"tick frequency {t.frequency_hz} Hz must be below half the sample "
@@ -174,6 +267,8 @@ class SynthSettings:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["noise_rms"] = self.noise_rms
+        if self.beat_sounds is not None:
+            d["beat_sounds"] = self.beat_sounds.to_dict()
         return d
 
 
@@ -404,6 +499,8 @@ def iter_render(plan_: SynthPlan, block_frames: int = RENDER_BLOCK) -> Iterator[
     fs = st.sample_rate_hz
     sigma = st.noise_rms
     right, left = st.tick, st.left_tick or st.tick
+    if st.beat_sounds is not None:
+        right = left = st.beat_sounds
     tick_len = int(math.ceil(max(right.duration_s, left.duration_s) * fs)) + 1
     onsets = plan_.tick_time_s * fs
     scale = np.where(plan_.dropped, 0.0, plan_.tick_peak)

@@ -59,6 +59,26 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="HZ",
         help="robust method: high-pass cut-off, Hz (default 300; 0 = none)",
     )
+    amp = p.add_argument_group("amplitude")
+    amp.add_argument(
+        "--lift-angle",
+        type=float,
+        metavar="DEG",
+        help="the movement's lift angle, degrees in (0, 120]: report the balance amplitude "
+        "A = λ / (2·sin(π·t_l/T)) from every beat's lift time t_l (first to last sound) "
+        "and the period T; without it the lift time only",
+    )
+    amp.add_argument(
+        "--calibre",
+        metavar="NAME",
+        help="take the lift angle from this calibre (e.g. 'ETA 2824-2', 'Seiko NH35', "
+        "'Unitas 6497', 'Miyota 8215')",
+    )
+    amp.add_argument(
+        "--no-lift",
+        action="store_true",
+        help="do not look for the sounds inside the beats (no lift time, no amplitude)",
+    )
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument(
         "--progress",
@@ -81,6 +101,18 @@ def run(args: argparse.Namespace) -> int:
         raise HorolabError("--highpass applies to --method robust only")
     if args.highpass is not None and not (math.isfinite(args.highpass) and args.highpass >= 0):
         raise HorolabError(f"--highpass {args.highpass} must be a number >= 0 (Hz)")
+    if (args.lift_angle is not None or args.calibre is not None) and args.no_lift:
+        raise HorolabError("--no-lift leaves no lift time for --lift-angle/--calibre")
+    if args.lift_angle is not None and args.calibre is not None:
+        raise HorolabError("give --lift-angle or --calibre, not both")
+    if args.lift_angle is not None:
+        from ..audio.lift import check_lift_angle
+
+        check_lift_angle(args.lift_angle)
+    if args.calibre is not None:
+        from ..audio.calibres import calibre
+
+        calibre(args.calibre)
     for path in (args.out, args.periods_out):
         if path:
             check_writable(path, args.force)
@@ -102,6 +134,9 @@ def run(args: argparse.Namespace) -> int:
         duration_s=args.duration,
         settings=settings,
         progress=args.progress,
+        lift_angle_deg=args.lift_angle,
+        calibre=args.calibre,
+        lift=not args.no_lift,
     )
     meta = result.metadata(command_line())
     if args.out:
@@ -157,6 +192,23 @@ def format_summary(result) -> str:
         f"{s.beats_rejected} rejected; {s.periods} periods"
         + (f" ({s.periods_rejected} discarded by the 5 % rule)" if s.method == "paper" else ""),
     ]
+    a = result.amplitude
+    if a is not None:
+        if a.lift_time_ms is not None and a.amplitude_reason is None:
+            sd = f" (σ {f(a.amplitude_deg_sd, '.1f', '°')})" if a.amplitude_deg_sd else ""
+            src = f"{a.calibre}, " if a.calibre else ""
+            lines.append(
+                f"  amplitude            {f(a.amplitude_deg, '.1f', '°')}{sd}   (lift angle "
+                f"{src}{a.lift_angle_deg:g}°, lift time {f(a.lift_time_ms, '.3f', ' ms')}, "
+                f"{a.amplitude_beats} beats)"
+            )
+        elif a.lift_time_ms is not None:
+            lines.append(
+                f"  lift time            {f(a.lift_time_ms, '.3f', ' ms')} ± "
+                f"{f(a.lift_time_ms_sd, '.2g', ' ms')}   (amplitude: {a.amplitude_reason})"
+            )
+        else:
+            lines.append(f"  amplitude            n/a ({a.amplitude_reason})")
     if result.threshold is not None:
         lines.append(f"  threshold            {result.threshold:.4g} (full scale)")
     return "\n".join(lines)

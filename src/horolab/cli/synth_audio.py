@@ -42,6 +42,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="regular clock: nominal period, two beats (default 1.8, the paper's LEGO clock)",
     )
     src.add_argument(
+        "--bph",
+        type=float,
+        metavar="N",
+        help="regular clock: beats per hour instead of --period (period 7200/N s)",
+    )
+    src.add_argument(
         "--rate-s-per-day",
         type=float,
         default=0.0,
@@ -128,6 +134,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a different resonance for left ticks, Hz",
     )
     snd.add_argument(
+        "--amplitude-deg",
+        type=float,
+        metavar="DEG",
+        help="render every beat as a watch's three sounds (unlock, impulse, drop), the drop "
+        "a lift time (T/π)·arcsin(λ/(2A)) after the unlock, for this balance amplitude A "
+        "(needs --lift-angle)",
+    )
+    snd.add_argument(
+        "--lift-angle",
+        type=float,
+        metavar="DEG",
+        help="the watch's lift angle λ for --amplitude-deg, degrees in (0, 120]",
+    )
+    snd.add_argument(
         "--knock-rate",
         type=float,
         default=0.0,
@@ -158,10 +178,19 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     import numpy as np
 
     from .. import __version__
-    from ..audio.synth import SynthSettings, TickSound, iter_render, plan, regular_ticks
+    from ..audio.synth import (
+        BeatSounds,
+        SynthSettings,
+        TickSound,
+        iter_render,
+        plan,
+        regular_ticks,
+    )
     from ..audio.synth import seed_sequence as make_seed
     from ..audio.wav import audio_format, write_wav
     from .common import command_line
@@ -171,11 +200,26 @@ def run(args: argparse.Namespace) -> int:
     audio_format(args.out, args.subtype)
     if args.truth_out:
         check_writable(args.truth_out, args.force)
+    if (args.amplitude_deg is None) != (args.lift_angle is None):
+        raise HorolabError("--amplitude-deg and --lift-angle go together")
+    if args.bph is not None:
+        if args.ticks:
+            raise HorolabError("--bph is for a regular clock, not with --ticks")
+        if not (args.bph > 0 and args.bph < 1e6):
+            raise HorolabError(f"--bph {args.bph} must be a number > 0")
+        args.period = 7200.0 / args.bph
     ss = make_seed(args.seed)
     tick = TickSound(args.tick_frequency, args.tick_decay, args.tick_attack)
     left = None
     if args.left_tick_frequency is not None:
         left = TickSound(args.left_tick_frequency, args.tick_decay, args.tick_attack)
+    beat_sounds = None
+    if args.amplitude_deg is not None:
+        beat_sounds = BeatSounds(
+            amplitude_deg=args.amplitude_deg,
+            lift_angle_deg=args.lift_angle,
+            period_s=args.period,
+        )
     settings = SynthSettings(
         sample_rate_hz=args.sample_rate,
         snr_db=None if args.no_noise else args.snr_db,
@@ -184,6 +228,7 @@ def run(args: argparse.Namespace) -> int:
         amplitude_jitter=args.amplitude_jitter,
         tick=tick,
         left_tick=left,
+        beat_sounds=beat_sounds,
         drop_probability=args.drop_probability,
         knock_rate_hz=args.knock_rate,
         burst_rate_hz=args.burst_rate,
@@ -200,6 +245,13 @@ def run(args: argparse.Namespace) -> int:
         offset = args.time_offset if args.time_offset is not None else 0.5 - float(np.min(t))
         t = t + offset
         truth = {"kind": "ticks", "ticks_file": args.ticks, "time_offset_s": offset}
+        if beat_sounds is not None:  # the balance period of the ticks given
+            same = [np.diff(t[side == k]) for k in (-1, 1)]
+            same = np.concatenate([d for d in same if d.size])
+            if same.size == 0:
+                raise HorolabError(f"{args.ticks}: too few ticks for a balance period")
+            beat_sounds = replace(beat_sounds, period_s=float(np.median(same)))
+            settings = replace(settings, beat_sounds=beat_sounds)
         duration = args.duration
     else:
         duration = args.duration if args.duration is not None else 60.0
@@ -234,6 +286,12 @@ def run(args: argparse.Namespace) -> int:
         f"{settings.sample_rate_hz} Hz, {args.subtype}): {int(p.tick_time_s.size)} ticks "
         f"({int(p.dropped.sum())} dropped), {p.knock_time_s.size} knocks, "
         f"{p.burst_time_s.size} bursts, seed {ss.entropy}"
+        + (
+            ""
+            if beat_sounds is None
+            else f"; amplitude {beat_sounds.amplitude_deg:g}° at lift angle "
+            f"{beat_sounds.lift_angle_deg:g}°: lift time {beat_sounds.lift_time_s * 1e3:.4f} ms"
+        )
     )
     if written.clipped_samples:
         print(
