@@ -5,6 +5,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
 
 from ..errors import HorolabError
 from ..io import check_writable, sidecar_path, to_json, write_table
@@ -21,7 +25,11 @@ def register(sub: argparse._SubParsersAction) -> None:
             "skips knocks; the paper's method uses a fixed threshold and the ±5 % rule."
         ),
     )
-    p.add_argument("recording", metavar="RECORDING", help="audio file")
+    p.add_argument(
+        "recording",
+        metavar="RECORDING",
+        help="audio file, or - for a WAV (or, with --raw-rate, raw PCM) on standard input",
+    )
     p.add_argument("--out", metavar="FILE", help="beat table (.csv or .parquet)")
     p.add_argument(
         "--periods-out",
@@ -79,6 +87,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="do not look for the sounds inside the beats (no lift time, no amplitude)",
     )
+    stream = p.add_argument_group("standard input (RECORDING -)")
+    stream.add_argument(
+        "--raw-rate", type=float, metavar="HZ", help="headerless PCM at this sample rate"
+    )
+    stream.add_argument(
+        "--raw-format", choices=("s16le", "f32le"), help="encoding of the headerless PCM"
+    )
+    stream.add_argument(
+        "--raw-channels",
+        type=int,
+        default=1,
+        metavar="N",
+        help="interleaved channels of the headerless PCM (default 1)",
+    )
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument(
         "--progress",
@@ -87,6 +109,30 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="show progress bars (default: on a terminal)",
     )
     p.set_defaults(func=run)
+
+
+STDIN_NAME = "<stdin>"
+
+
+@contextmanager
+def _recording(args: argparse.Namespace) -> Iterator[str]:
+    """The file to analyse: the one named, or standard input spooled into a WAV."""
+    if args.recording != "-":
+        yield args.recording
+        return
+    from ..audio.stream import StreamReport, iter_stream, open_stream_format, spool
+
+    stdin = sys.stdin.buffer
+    fmt = open_stream_format(stdin, args.raw_rate, args.raw_format, args.raw_channels)
+    report = StreamReport(fmt)
+    with tempfile.TemporaryDirectory(prefix="horolab-listen-") as d:
+        path = Path(d) / "stdin.wav"
+        frames = spool(iter_stream(stdin, fmt, report), fmt, path)
+        for w in report.warnings:
+            print(f"horolab: warning: {w}", file=sys.stderr)
+        if frames == 0:
+            raise HorolabError("standard input holds no samples")
+        yield str(path)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -113,6 +159,8 @@ def run(args: argparse.Namespace) -> int:
         from ..audio.calibres import calibre
 
         calibre(args.calibre)
+    if args.recording != "-" and (args.raw_rate is not None or args.raw_format is not None):
+        raise HorolabError("--raw-rate and --raw-format are for standard input (RECORDING -)")
     for path in (args.out, args.periods_out):
         if path:
             check_writable(path, args.force)
@@ -125,19 +173,22 @@ def run(args: argparse.Namespace) -> int:
         settings = RobustSettings()
         if args.highpass is not None:
             settings = replace(settings, highpass_hz=args.highpass)
-    result = listen(
-        args.recording,
-        method=args.method,
-        nominal_period_s=args.nominal_period,
-        channel=args.channel,
-        start_s=args.start,
-        duration_s=args.duration,
-        settings=settings,
-        progress=args.progress,
-        lift_angle_deg=args.lift_angle,
-        calibre=args.calibre,
-        lift=not args.no_lift,
-    )
+    with _recording(args) as recording:
+        result = listen(
+            recording,
+            method=args.method,
+            nominal_period_s=args.nominal_period,
+            channel=args.channel,
+            start_s=args.start,
+            duration_s=args.duration,
+            settings=settings,
+            progress=args.progress,
+            lift_angle_deg=args.lift_angle,
+            calibre=args.calibre,
+            lift=not args.no_lift,
+        )
+    if args.recording == "-":
+        result = replace(result, info=replace(result.info, path=STDIN_NAME))
     meta = result.metadata(command_line())
     if args.out:
         write_table(args.out, result.beats.columns(), force=args.force, sidecar=meta)
