@@ -12,6 +12,24 @@ What a file holds is decided so (``input="auto"``):
 
 Tick times become periods ``T_i = t_{i+k} - t_i`` over every ``k``-th tick
 (``ticks_per_period``; 2 for a clock that ticks on both swings).
+
+**Time-error logs** (``input="phase"``, or ``"auto"`` when the columns are there), as
+clock loggers write them against GPS, NTP or a quartz standard — the *phase data* of
+the time-and-frequency world:
+
+* ``time_s`` (or ``timestamp_s``, ``t_s``, ``utc_s``): when each reading was taken, on
+  the reference's time scale, s (any origin, strictly increasing);
+* ``time_error_s`` (or ``time_error_ms``, ``phase_s``, ``x_s``): the clock's time error
+  ``x = (clock's time) − (reference time)``, so **+ means the clock is ahead**;
+* optionally ``amplitude_deg``: the clock's amplitude at that reading (kept in the table).
+
+Between two readings the clock counts ``Δt + Δx`` of its own time in ``Δt`` of the
+reference's. With ``τ0`` the median interval between readings, each interval becomes
+one "period" ``T_i = τ0·Δt_i/(Δt_i + Δx_i)`` — the time the clock takes to count τ0 —
+and τ0 is the record's reference period, so the rate ``86400·(τ0/T̄ − 1)`` is the
+clock's gain per day (+ fast) and the stability statistics are those of the
+fractional frequency ``Δx/Δt`` sampled every τ0 (intervals should be equal; a note
+says when they are not).
 A JSON sidecar beside the file (``FILE.json``) is read for the run's configuration and
 summary.
 """
@@ -29,10 +47,14 @@ from ..errors import HorolabError
 from ..io import read_table, sidecar_path
 from ._validate import as_periods, as_series
 
-InputKind = Literal["auto", "periods", "ticks"]
+InputKind = Literal["auto", "periods", "ticks", "phase"]
+INPUT_KINDS = ("auto", "periods", "ticks", "phase")
 
 TICK_NAMES = ("tick_time_s", "tick_s", "time_s", "t_s", "ticks_s")
 PERIOD_NAMES = ("period_s", "period", "periods", "T_s")
+PHASE_TIME_NAMES = ("time_s", "timestamp_s", "t_s", "utc_s")
+#: Names of the time-error column and their unit in seconds.
+PHASE_ERROR_NAMES = {"time_error_s": 1.0, "time_error_ms": 1e-3, "phase_s": 1.0, "x_s": 1.0}
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,6 +69,7 @@ class PeriodRecord:
     input: str
     path: str
     notes: tuple[str, ...] = field(default_factory=tuple)
+    reference_period_s: float | None = None
 
     def source(self) -> dict[str, Any]:
         return {"path": self.path, "input": self.input, "notes": list(self.notes)}
@@ -95,15 +118,27 @@ def load_period_record(
         holds NaNs, non-positive periods or non-increasing ticks.
     """
     where = str(path)
-    if input not in ("auto", "periods", "ticks"):
-        raise HorolabError(f"input must be 'auto', 'periods' or 'ticks'; got {input!r}")
+    if input not in INPUT_KINDS:
+        raise HorolabError(f"input must be one of {', '.join(INPUT_KINDS)}; got {input!r}")
     if ticks_per_period < 1:
         raise HorolabError(f"ticks per period must be >= 1; got {ticks_per_period}")
     table = read_table(path)
     names = list(table)
     notes: list[str] = []
     start = None
-    if "period_s" in table and input != "ticks":
+    ref_period = None
+    phase_cols = _phase_columns(table)
+    if input == "phase" or (input == "auto" and "period_s" not in table and phase_cols):
+        if phase_cols is None:
+            raise HorolabError(
+                f"{where}: a time-error log needs a time column ({', '.join(PHASE_TIME_NAMES)}) "
+                f"and a time-error column ({', '.join(PHASE_ERROR_NAMES)}); found "
+                + ", ".join(names[:8])
+            )
+        values, start, ref_period, phase_notes = _from_phase(table, *phase_cols, where)
+        notes.extend(phase_notes)
+        kind = "phase"
+    elif "period_s" in table and input != "ticks":
         values = _numeric(table, "period_s", where)
         kind = "periods"
         if "start_s" in table:
@@ -131,6 +166,9 @@ def load_period_record(
                 f"{where}: cannot tell whether column {name!r} holds periods or tick times; "
                 "name it period_s or tick_time_s, or pass --input periods|ticks"
             )
+    elif input == "periods":
+        shown = ", ".join(names[:8]) + (" ..." if len(names) > 8 else "")
+        raise HorolabError(f"{where}: no period column 'period_s'; found {shown}")
     else:
         tick_cols = [n for n in names if n in TICK_NAMES]
         if input == "ticks" and tick_cols:
@@ -169,7 +207,50 @@ def load_period_record(
         table=table,
         config=config,
         summary=summary,
-        input="tick times" if kind == "ticks" else "periods",
+        input={"ticks": "tick times", "phase": "time-error log"}.get(kind, "periods"),
         path=where,
         notes=tuple(notes),
+        reference_period_s=ref_period,
     )
+
+
+def _phase_columns(table: dict[str, np.ndarray]) -> tuple[str, str] | None:
+    t = next((n for n in PHASE_TIME_NAMES if n in table), None)
+    x = next((n for n in PHASE_ERROR_NAMES if n in table), None)
+    return None if t is None or x is None else (t, x)
+
+
+def _from_phase(
+    table: dict[str, np.ndarray], t_name: str, x_name: str, where: str
+) -> tuple[np.ndarray, np.ndarray, float, list[str]]:
+    """Periods, their start times and the reference period τ0 from a time-error log."""
+    t = as_series(_numeric(table, t_name, where), f"{where}: {t_name}", min_count=3)
+    x = PHASE_ERROR_NAMES[x_name] * as_series(
+        _numeric(table, x_name, where), f"{where}: {x_name}", min_count=3
+    )
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        i = int(np.flatnonzero(dt <= 0)[0])
+        raise HorolabError(
+            f"{where}: {t_name} must increase strictly (row {i + 2}: {float(t[i + 1])!r} "
+            f"after {float(t[i])!r})"
+        )
+    counted = dt + np.diff(x)
+    if np.any(counted <= 0):
+        i = int(np.flatnonzero(counted <= 0)[0])
+        raise HorolabError(
+            f"{where}: between rows {i + 1} and {i + 2} the clock's time went backwards "
+            f"({x_name} fell by more than the time between readings)"
+        )
+    tau0 = float(np.median(dt))
+    notes = [
+        f"time-error log ({x_name}, + = clock ahead): {dt.size} intervals of median "
+        f"{tau0:.6g} s; periods = time to count one interval"
+    ]
+    spread = float(np.max(np.abs(dt / tau0 - 1)))
+    if spread > 0.01:
+        notes.append(
+            f"intervals between readings vary by up to {100 * spread:.3g} %: the stability "
+            "statistics assume equal intervals"
+        )
+    return tau0 * dt / counted, t[:-1] - t[0], tau0, notes

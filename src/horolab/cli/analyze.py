@@ -17,7 +17,11 @@ def register(sub: argparse._SubParsersAction) -> None:
             "N = (T/sigma)^2, entropy per period (simulated runs), total error E_T(t), "
             "box-counting and Higuchi dimension, Hurst exponent (DFA, R/S), Allan/modified "
             "Allan/time deviation, and the rate in s/day. PERIODS is a period table "
-            "(horolab simulate --out, horolab listen) or one column of periods or tick times."
+            "(horolab simulate --out, horolab listen), one column of periods or tick times, "
+            "or a time-error log (--input phase): columns time_s (when each reading was "
+            "taken on the reference's time scale, s) and time_error_s (or time_error_ms) = "
+            "clock's time minus reference time, so + means the clock is ahead; optionally "
+            "amplitude_deg."
         ),
     )
     p.add_argument("periods", metavar="PERIODS", help="period table (.csv or .parquet)")
@@ -29,9 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--input",
-        choices=("auto", "periods", "ticks"),
+        choices=("auto", "periods", "ticks", "phase"),
         default="auto",
-        help="what a one-column file holds (default auto: strictly increasing = tick times)",
+        help="what the file holds (default auto: a period_s column = periods; time_s with "
+        "time_error_s = a time-error log; one strictly increasing column = tick times); "
+        "phase: a time-error log, + = clock ahead, each interval between readings one period",
     )
     p.add_argument(
         "--ticks-per-period",
@@ -95,7 +101,11 @@ def run(args: argparse.Namespace) -> int:
         report = analyze_periods(
             rec.periods_s,
             start_s=rec.start_s,
-            reference_period_s=args.reference_period,
+            reference_period_s=(
+                args.reference_period
+                if args.reference_period is not None
+                else rec.reference_period_s
+            ),
             table=rec.table,
             config=rec.config,
             summary=rec.summary,
