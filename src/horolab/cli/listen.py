@@ -6,6 +6,7 @@ import argparse
 import math
 import sys
 import tempfile
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -27,6 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "recording",
+        nargs="?",
         metavar="RECORDING",
         help="audio file, or - for a WAV (or, with --raw-rate, raw PCM) on standard input",
     )
@@ -101,6 +103,36 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help="interleaved channels of the headerless PCM (default 1)",
     )
+    live = p.add_argument_group("live and long runs")
+    live.add_argument(
+        "--live",
+        action="store_true",
+        help="with RECORDING - or --device: print an update every --update-s seconds of "
+        "audio (elapsed time, rate, beat error, amplitude, beats; with --json one JSON "
+        "object per line), then the full summary as the last line",
+    )
+    live.add_argument(
+        "--update-s",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="seconds of audio between live updates (default 10, at least 2)",
+    )
+    live.add_argument(
+        "--device",
+        metavar="N|NAME",
+        help="record from this sound card (needs the optional sounddevice package: "
+        "pip install 'horolab[live]'); --duration S stops after S seconds, Ctrl-C any time",
+    )
+    live.add_argument(
+        "--log",
+        metavar="FILE.csv",
+        help="append every beat to this CSV as it is measured (flushed), and end with the "
+        "long-run summary: rate per hour and the Allan deviation of the rate",
+    )
+    live.add_argument(
+        "--resume", action="store_true", help="carry on in the --log file, as a new run"
+    )
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument(
         "--progress",
@@ -115,24 +147,95 @@ STDIN_NAME = "<stdin>"
 
 
 @contextmanager
-def _recording(args: argparse.Namespace) -> Iterator[str]:
-    """The file to analyse: the one named, or standard input spooled into a WAV."""
-    if args.recording != "-":
+def _recording(args: argparse.Namespace, make_meter=None) -> Iterator[str]:
+    """The file to analyse: the one named, or the stream (stdin, a sound card) spooled.
+
+    ``make_meter(sample_rate_hz)``, once the stream's format is known, gives a live meter
+    that is fed every block as it arrives and finished when the stream ends.
+    """
+    if args.recording != "-" and args.device is None:
         yield args.recording
         return
-    from ..audio.stream import StreamReport, iter_stream, open_stream_format, spool
+    from ..audio.stream import StreamReport, iter_stream, open_stream_format, spool, to_float
 
-    stdin = sys.stdin.buffer
-    fmt = open_stream_format(stdin, args.raw_rate, args.raw_format, args.raw_channels)
-    report = StreamReport(fmt)
+    if args.device is not None:
+        fmt, blocks, report = _device_blocks(args)
+    else:
+        stdin = sys.stdin.buffer
+        fmt = open_stream_format(stdin, args.raw_rate, args.raw_format, args.raw_channels)
+        report = StreamReport(fmt)
+        blocks = iter_stream(stdin, fmt, report)
+    meter = None if make_meter is None else make_meter(fmt.sample_rate_hz)
+    feed = None if meter is None else (lambda b, n: meter.feed(to_float(b)))
     with tempfile.TemporaryDirectory(prefix="horolab-listen-") as d:
-        path = Path(d) / "stdin.wav"
-        frames = spool(iter_stream(stdin, fmt, report), fmt, path)
+        path = Path(d) / "stream.wav"
+        try:
+            frames = spool(blocks, fmt, path, feed)
+            if meter is not None:
+                meter.finish()
+        finally:
+            if meter is not None:
+                meter.close()
         for w in report.warnings:
             print(f"horolab: warning: {w}", file=sys.stderr)
         if frames == 0:
-            raise HorolabError("standard input holds no samples")
+            raise HorolabError(
+                "standard input holds no samples" if args.device is None else "no samples recorded"
+            )
         yield str(path)
+
+
+def _device_blocks(args: argparse.Namespace):
+    """Blocks from a sound card through sounddevice (float32, the channels up to --channel)."""
+    import queue
+
+    from ..audio.stream import StreamFormat, StreamReport
+
+    try:
+        import sounddevice as sd
+    except (ImportError, OSError) as exc:
+        raise HorolabError(
+            "--device needs the optional sounddevice package and PortAudio "
+            f"(pip install 'horolab[live]'): {str(exc).splitlines()[0]}"
+        ) from None
+    dev = int(args.device) if str(args.device).isdigit() else args.device
+    try:
+        info = sd.query_devices(dev, "input")
+    except (ValueError, sd.PortAudioError) as exc:
+        raise HorolabError(f"--device {args.device}: {exc}") from None
+    rate = int(args.raw_rate or info["default_samplerate"])
+    channels = args.channel + 1
+    if channels > int(info["max_input_channels"]):
+        raise HorolabError(
+            f"--channel {args.channel}: {info['name']} has {info['max_input_channels']} input "
+            "channel(s)"
+        )
+    fmt = StreamFormat(rate, channels, "f32", None, "device")
+    report = StreamReport(fmt)
+    limit = None if args.duration is None else int(args.duration * rate)
+
+    def gen():
+        q: queue.Queue = queue.Queue()
+        with sd.InputStream(
+            device=dev,
+            channels=channels,
+            samplerate=rate,
+            dtype="float32",
+            blocksize=max(rate // 10, 1),
+            callback=lambda data, frames, t, status: q.put(data.copy()),
+        ):
+            total = 0
+            try:
+                while limit is None or total < limit:
+                    b = q.get()
+                    b = b if limit is None else b[: limit - total]
+                    total += b.shape[0]
+                    report.frames += b.shape[0]
+                    yield b
+            except KeyboardInterrupt:
+                return
+
+    return fmt, gen(), report
 
 
 def run(args: argparse.Namespace) -> int:
@@ -159,8 +262,20 @@ def run(args: argparse.Namespace) -> int:
         from ..audio.calibres import calibre
 
         calibre(args.calibre)
-    if args.recording != "-" and (args.raw_rate is not None or args.raw_format is not None):
+    if args.recording is None and args.device is None:
+        raise HorolabError("give a RECORDING (a file, or - for standard input) or --device")
+    if args.recording is not None and args.device is not None:
+        raise HorolabError("give a RECORDING or --device, not both")
+    if args.recording not in ("-", None) and (
+        args.raw_rate is not None or args.raw_format is not None
+    ):
         raise HorolabError("--raw-rate and --raw-format are for standard input (RECORDING -)")
+    if args.live and args.recording not in ("-", None):
+        raise HorolabError("--live is for a stream: RECORDING - or --device")
+    if args.resume and not args.log:
+        raise HorolabError("--resume carries on in a --log FILE.csv; give --log")
+    if args.live and not (math.isfinite(args.update_s) and args.update_s >= 2):
+        raise HorolabError(f"--update-s {args.update_s} must be a number of seconds >= 2")
     for path in (args.out, args.periods_out):
         if path:
             check_writable(path, args.force)
@@ -173,9 +288,9 @@ def run(args: argparse.Namespace) -> int:
         settings = RobustSettings()
         if args.highpass is not None:
             settings = replace(settings, highpass_hz=args.highpass)
-    with _recording(args) as recording:
-        result = listen(
-            recording,
+
+    def analyse(path: str, **kw):
+        opts = dict(
             method=args.method,
             nominal_period_s=args.nominal_period,
             channel=args.channel,
@@ -187,8 +302,50 @@ def run(args: argparse.Namespace) -> int:
             calibre=args.calibre,
             lift=not args.no_lift,
         )
-    if args.recording == "-":
-        result = replace(result, info=replace(result.info, path=STDIN_NAME))
+        opts.update(kw)
+        return listen(path, **opts)
+
+    started_utc = time.time()
+    log = None
+    if args.log:
+        from ..audio.beatlog import BeatLog
+
+        log = BeatLog(args.log, started_utc, resume=args.resume, force=args.force)
+    try:
+        make_meter = None
+        if args.live:
+            from ..audio.live import LiveMeter
+
+            def on_update(u) -> None:
+                print(to_json(u.to_dict(), indent=None) if args.json else u.line(), flush=True)
+
+            def on_beats(cols, _result) -> None:
+                if log is not None:
+                    log.write(cols)
+
+            stretch = {"channel": 0, "start_s": None, "duration_s": None, "progress": False}
+
+            def make_meter(rate_hz: int) -> LiveMeter:
+                return LiveMeter(
+                    rate_hz,
+                    args.channel,
+                    args.update_s,
+                    lambda p: analyse(p, **stretch),
+                    on_update,
+                    on_beats,
+                )
+
+        with _recording(args, make_meter) as recording:
+            result = analyse(recording)
+        if log is not None and make_meter is None:
+            acc = result.beats.accepted
+            log.write({k: v[acc] for k, v in result.beats.columns().items()})
+    finally:
+        if log is not None:
+            log.close()
+    if args.recording == "-" or args.device is not None:
+        name = STDIN_NAME if args.device is None else f"<device {args.device}>"
+        result = replace(result, info=replace(result.info, path=name))
     meta = result.metadata(command_line())
     if args.out:
         write_table(args.out, result.beats.columns(), force=args.force, sidecar=meta)
@@ -198,10 +355,20 @@ def run(args: argparse.Namespace) -> int:
         from ..audio.plot import plot_listen
 
         plot_listen(result, args.plot, force=args.force)
+    long_run = None
+    if args.log:
+        from ..audio.beatlog import format_long_run, long_run_summary
+
+        long_run = long_run_summary(args.log, result.summary.nominal_period_s)
     if args.json:
-        print(to_json(result.to_dict()))
+        d = result.to_dict()
+        if long_run is not None:
+            d["long_run"] = long_run
+        print(to_json(d, indent=None if args.live else 2))
     else:
         print(format_summary(result))
+        if long_run is not None:
+            print(format_long_run(long_run))
     s = result.summary
     if (
         s.nominal_source != "given"

@@ -1,0 +1,121 @@
+"""``horolab listen --live``, ``--log``, ``--resume`` and ``--device`` on streams."""
+
+from __future__ import annotations
+
+import io
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from horolab.cli import main
+from horolab.io import read_table
+
+
+def feed(monkeypatch, data: bytes) -> None:
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+
+
+@pytest.fixture(scope="module")
+def watch(tmp_path_factory):
+    d = tmp_path_factory.mktemp("live")
+    wav = d / "watch.wav"
+    argv = ["synth-audio", str(wav), "--bph", "28800", "--duration", "16", "--seed", "9"]
+    argv += ["--rate-s-per-day", "6", "--amplitude-deg", "275", "--lift-angle", "52"]
+    assert main(argv) == 0
+    return wav
+
+
+def test_live_json_updates_then_the_summary_and_a_log_of_every_beat(
+    monkeypatch, capsys, watch, tmp_path
+):
+    # the file, for comparison
+    assert main(["listen", str(watch), "--out", str(tmp_path / "f.csv")]) == 0
+    ref = read_table(tmp_path / "f.csv")
+    capsys.readouterr()
+    log = tmp_path / "log.csv"
+    feed(monkeypatch, watch.read_bytes())
+    argv = ["listen", "-", "--live", "--update-s", "5", "--json", "--lift-angle", "52"]
+    assert main([*argv, "--log", str(log)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    objs = [json.loads(line) for line in lines]
+    updates, final = objs[:-1], objs[-1]
+    assert all(u["update"] for u in updates) and "update" not in final
+    assert [u["elapsed_s"] for u in updates[:3]] == [5.0, 10.0, 15.0]
+    assert updates[-1]["elapsed_s"] == pytest.approx(16.0)
+    for u in updates[:3]:
+        assert u["note"] is None
+        assert abs(u["amplitude_deg"] / 275.0 - 1) < 0.02
+        assert u["beats_in_update"] > 0
+    assert abs(final["amplitude_deg"] / 275.0 - 1) < 0.02
+    # every beat in the log once, at the time the file gives it
+    t = read_table(log)
+    acc = ~ref["rejected"].astype(bool)
+    assert t["time_s"].size == updates[-1]["beats"] == int(acc.sum())
+    dt = t["time_s"] - t["time_s"][0] - (ref["time_s"][acc] - ref["time_s"][acc][0])
+    assert np.max(np.abs(dt)) < 50e-6
+    np.testing.assert_array_equal(t["side"], ref["side"][acc])
+    assert np.all(t["run"] == 0)
+    lr = final["long_run"]
+    assert lr["beats"] == t["time_s"].size and lr["rate_per_hour"][0]["hour"] == 0
+    unc = final["rate_uncertainty_s_per_day"]
+    assert lr["rate_s_per_day"] == pytest.approx(final["rate_s_per_day"], abs=3 * unc)
+    assert lr["rate_adev"] and lr["rate_adev"][0]["rate_adev_s_per_day"] > 0
+
+    # --resume: a second run in the same log, later in time
+    feed(monkeypatch, watch.read_bytes())
+    assert main(["listen", "-", "--log", str(log), "--resume", "--json"]) == 0
+    final2 = json.loads(capsys.readouterr().out)
+    t2 = read_table(log)
+    assert set(np.unique(t2["run"])) == {0, 1}
+    assert t2["time_s"].size == 2 * t["time_s"].size
+    assert np.min(t2["time_s"][t2["run"] == 1]) > np.max(t["time_s"])
+    assert final2["long_run"]["runs"] == 2
+    # periods never span the gap between runs
+    assert final2["long_run"]["periods"] == 2 * lr["periods"]
+
+
+def test_text_updates_are_one_line_each(monkeypatch, capsys, watch):
+    feed(monkeypatch, watch.read_bytes())
+    assert main(["listen", "-", "--live", "--update-s", "8"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].strip().startswith("8.0 s") and "rate" in out[0] and "beats" in out[0]
+    assert any(line.startswith("horolab listen") for line in out)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["-", "--live", "--update-s", "1"], "--update-s"),
+        (["FILE", "--live"], "--live is for a stream"),
+        (["FILE", "--resume"], "--resume"),
+        (["--device", "0"], "sounddevice"),
+        (["FILE", "--device", "0"], "not both"),
+        ([], "give a RECORDING"),
+    ],
+)
+def test_bad_live_options(monkeypatch, capsys, watch, argv, message):
+    pytest.importorskip("horolab")
+    if "--device" in argv and "FILE" not in argv:
+        try:
+            import sounddevice  # noqa: F401
+
+            pytest.skip("sounddevice is installed here")
+        except (ImportError, OSError):
+            pass
+    feed(monkeypatch, watch.read_bytes())
+    argv = [str(watch) if a == "FILE" else a for a in argv]
+    rc = main(["listen", *argv])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and message in err
+
+
+def test_an_existing_log_needs_resume_or_force(monkeypatch, capsys, watch, tmp_path):
+    log = tmp_path / "log.csv"
+    log.write_text("utc_s,time_s\n")
+    rc = main(["listen", str(watch), "--log", str(log)])
+    assert rc == 2 and "--resume" in capsys.readouterr().err
+    assert log.read_text() == "utc_s,time_s\n"
+    rc = main(["listen", str(watch), "--log", str(log), "--resume"])
+    assert rc == 2 and "not a beat log" in capsys.readouterr().err
