@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
@@ -42,3 +43,27 @@ def test_plot_into_given_axes_and_to_a_png(result, tmp_path):
     plot_listen(result, png, force=True)
     with pytest.raises(HorolabError, match="three Axes"):
         plot_listen(result, list(axes)[:2])
+
+
+def test_a_watch_with_resolved_sounds_gets_the_amplitude_panel(tmp_path):
+    from horolab.audio.synth import BeatSounds
+
+    path = tmp_path / "watch.wav"
+    sounds = BeatSounds(amplitude_deg=260.0, lift_angle_deg=52.0, period_s=0.25)
+    tt = regular_ticks(0.25, 12.0, seed=1)
+    p = plan(tt.time_s, tt.side, SynthSettings(beat_sounds=sounds), seed=2, duration_s=12.0)
+    write_wav(path, iter_render(p), 44100)
+    r = listen(path, lift_angle_deg=52.0, progress=False)
+    fig = plot_listen(r)
+    axes = fig.get_axes()
+    assert len(axes) == 4
+    amp = axes[3]
+    assert "amplitude (°)" == amp.get_ylabel() and amp.get_legend() is not None
+    # the points are the beats' amplitudes
+    ys = np.concatenate([ln.get_ydata() for ln in amp.get_lines()[:2]])
+    ok = r.beats.accepted & np.isfinite(r.beats.amplitude_deg)
+    assert ys.size == ok.sum()
+    np.testing.assert_allclose(np.sort(ys), np.sort(r.beats.amplitude_deg[ok]))
+    png = tmp_path / "watch.png"
+    plot_listen(r, png)
+    assert png.stat().st_size > 0

@@ -1,4 +1,5 @@
-"""The picture a horologist expects: waveform with ticks, period series, paper strip.
+"""The picture a horologist expects: waveform with ticks, period series, paper strip and,
+when the sounds inside the beats were resolved, the amplitude (or lift time) against time.
 
 Uses matplotlib's object interface (no pyplot state), so it works on any backend; a
 file name renders with Agg.
@@ -51,7 +52,9 @@ def plot_listen(
     ----------
     result : what :func:`horolab.audio.listen` returned.
     target : None (a new Figure), a matplotlib Figure (drawn into; cleared first), a
-        sequence of three Axes, or a file name (.png, .pdf, .svg) to write.
+        sequence of three Axes (four for the amplitude panel), or a file name (.png,
+        .pdf, .svg) to write. A new figure has the amplitude panel when the lift time
+        was measured.
     title : figure title (default: file, method and the main numbers).
     force : overwrite an existing file.
 
@@ -63,22 +66,31 @@ def plot_listen(
 
     path = None
     axes = None
+    a = result.amplitude
+    has_lift = a is not None and a.lift_time_ms is not None
+    panels = 4 if has_lift else 3
+    size = (10, 12) if has_lift else (10, 9)
     if isinstance(target, (str, os.PathLike)):
         path = check_writable(target, force)
-        fig = Figure(figsize=(10, 9), layout="constrained")
+        fig = Figure(figsize=size, layout="constrained")
     elif target is None:
-        fig = Figure(figsize=(10, 9), layout="constrained")
+        fig = Figure(figsize=size, layout="constrained")
     elif isinstance(target, Figure):
         fig = target
         fig.clear()
     else:
         axes = list(target)
-        if len(axes) != 3:
-            raise HorolabError("plot_listen needs three Axes (waveform, periods, paper strip)")
+        if len(axes) not in (3, 4):
+            raise HorolabError(
+                "plot_listen needs three Axes (waveform, periods, paper strip) or four "
+                "(and amplitude)"
+            )
         fig = axes[0].figure
     if axes is None:
-        axes = list(fig.subplots(3, 1))
-    ax_w, ax_p, ax_s = axes
+        axes = list(fig.subplots(panels, 1))
+    ax_w, ax_p, ax_s = axes[:3]
+    if len(axes) == 4:
+        _amplitude_panel(axes[3], result)
     s = result.summary
 
     # 1. waveform with detected ticks
@@ -174,6 +186,39 @@ def plot_listen(
     if path is not None:
         _save(fig, path)
     return fig
+
+
+def _amplitude_panel(ax, result: ListenResult) -> None:
+    """Amplitude (or, without a lift angle, lift time) of every beat against time."""
+    b, a = result.beats, result.amplitude
+    values = b.amplitude_deg if b.amplitude_deg is not None else b.lift_time_s
+    is_amp = b.amplitude_deg is not None
+    if values is not None:
+        v = values if is_amp else 1e3 * values
+        for side in (1, -1):
+            m = b.accepted & (b.side == side) & np.isfinite(v)
+            if m.any():
+                ax.plot(
+                    b.time_s[m], v[m], ".", ms=3, color=SIDE_COLOURS[side], label=SIDE_NAMES[side]
+                )
+        mean = None if a is None else (a.amplitude_deg if is_amp else a.lift_time_ms)
+        if mean is not None:
+            ax.axhline(
+                mean,
+                color="tab:red",
+                lw=1,
+                label=f"mean {mean:.1f}" if is_amp else f"mean {mean:.3f} ms",
+            )
+        if ax.get_lines():
+            ax.legend(loc="best", fontsize=8)
+    ax.set_xlabel("time (s)")
+    if is_amp:
+        ax.set_ylabel("amplitude (°)")
+        ax.set_title(f"amplitude from the lift time, lift angle {a.lift_angle_deg:g}°")
+    else:
+        ax.set_ylabel("lift time (ms)")
+        reason = "" if a is None or a.amplitude_reason is None else f": {a.amplitude_reason}"
+        ax.set_title(f"lift time (no amplitude{reason})")
 
 
 def _fmt(x: float, unit: str, spec: str) -> str:
