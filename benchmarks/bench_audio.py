@@ -6,6 +6,15 @@
    the peak of the numpy/Python allocations (tracemalloc, in a separate run since it
    slows the analysis down). No numba here, so there is no JIT time to separate.
 2. Both methods on the same synthetic recordings with known truth.
+3. Amplitude from the lift time against the truth: the grid of watches of issue 15
+   (18,000–36,000 beats/h, 180–320°, lift angles 44–58°) at 20 dB, and the error
+   against SNR, with beats timed by either method.
+4. An hour-long watch streamed through standard input (``horolab listen -``) in a
+   fresh process, and a live run (``--live``) on a shorter stream: audio seconds per
+   wall second and peak memory.
+
+``HOROLAB_BENCH_AUDIO=amplitude,stream`` runs only the sections named (hour,
+comparison, amplitude, stream).
 """
 
 from __future__ import annotations
@@ -210,10 +219,160 @@ def comparison(folder: Path) -> dict:
     return {"title": "paper's method against the robust method", "rows": rows, "notes": notes}
 
 
+def _render_watch(path: Path, bph: float, amp: float, lift: float, seconds: float, snr, seed):
+    from horolab.audio.synth import BeatSounds
+
+    period = 7200.0 / bph
+    sounds = BeatSounds(amplitude_deg=amp, lift_angle_deg=lift, period_s=period)
+    tt = regular_ticks(period, seconds, rate_s_per_day=5.0, beat_error_ms=0.4, seed=seed)
+    st = SynthSettings(snr_db=snr, beat_sounds=sounds)
+    p = plan(tt.time_s, tt.side, st, seed=seed + 1, duration_s=seconds)
+    write_wav(path, iter_render(p, 8 * 65536), FS, "PCM_16", force=True)
+    return sounds
+
+
+def _amp_row(wav: Path, truth, method: str, **extra) -> dict:
+    r = listen(wav, method=method, lift_angle_deg=truth.lift_angle_deg, progress=False)
+    a = r.amplitude
+    row = {**extra, "method": method}
+    if a.amplitude_deg is None:
+        row.update({"amplitude (°)": "null", "error (%)": a.amplitude_reason})
+        return row
+    row.update(
+        {
+            "amplitude (°)": a.amplitude_deg,
+            "error (%)": 100.0 * (a.amplitude_deg / truth.amplitude_deg - 1.0),
+            "σ per beat (°)": a.amplitude_deg_sd,
+            "lift time (ms)": a.lift_time_ms,
+            "lift error (µs)": 1e3 * a.lift_time_ms - 1e6 * truth.lift_time_s,
+            "beats": a.amplitude_beats,
+        }
+    )
+    return row
+
+
+def amplitude(folder: Path) -> list[dict]:
+    seconds = 30.0
+    grid = []
+    k = 0
+    for bph in (18000, 21600, 28800, 36000):
+        for amp in (180.0, 250.0, 320.0):
+            for lift in (44.0, 58.0):
+                k += 1
+                wav = folder / "amp.wav"
+                truth = _render_watch(wav, bph, amp, lift, seconds, 20.0, 500 + k)
+                extra = {"beats/h": bph, "true amplitude (°)": amp, "lift angle (°)": lift}
+                grid.append(_amp_row(wav, truth, "robust", **extra))
+    worst = max(abs(r["error (%)"]) for r in grid if isinstance(r["error (%)"], float))
+    snr_rows = []
+    for bph, amp, lift in ((28800, 280.0, 52.0), (18000, 180.0, 58.0), (36000, 320.0, 44.0)):
+        for snr in (30.0, 20.0, 15.0, 10.0, 6.0):
+            k += 1
+            wav = folder / "amp.wav"
+            truth = _render_watch(wav, bph, amp, lift, seconds, snr, 500 + k)
+            extra = {"watch": f"{bph}/h, {amp:g}°, λ {lift:g}°", "SNR (dB)": snr}
+            for method in ("robust", "paper"):
+                try:
+                    snr_rows.append(_amp_row(wav, truth, method, **extra))
+                except Exception as exc:  # a method may fail on a hard case: record it
+                    snr_rows.append({**extra, "method": method, "amplitude (°)": str(exc)})
+    notes_grid = (
+        f"{seconds:g} s per watch, 44.1 kHz, 20 dB SNR (mean peak of the beat over the noise "
+        "RMS; the beat's loudest sound is the drop, the unlock is 3 dB and the impulse 8 dB "
+        "below it), beats timed by the robust method. Worst |error| over the grid: "
+        f"{worst:.3g} % (the issue's bound: 2 %)."
+    )
+    notes_snr = (
+        "The same measurement of the lift time (first to last sound of each beat, located "
+        "by templates of those sounds) anchored on the beats of either method; the paper's "
+        "method only changes where the search starts, so both read the same amplitude until "
+        "its beats fail. tg could not be run on these files: it is a GTK application that "
+        "listens to a sound card only (no file input) and could not be built or fetched "
+        "here; its formula is the same (see README), its lift time runs from the first "
+        "sound's envelope peak to the loudest sound's peak."
+    )
+    return [
+        {"title": "amplitude: the grid at 20 dB", "rows": grid, "notes": notes_grid},
+        {"title": "amplitude error against SNR", "rows": snr_rows, "notes": notes_snr},
+    ]
+
+
+_STREAM_CHILD = r"""
+import io, json, resource, sys, time
+from horolab.cli import main
+wav, argv = sys.argv[1], sys.argv[2:]
+sys.stdin = io.TextIOWrapper(open(wav, "rb"))
+out = io.StringIO()
+real = sys.stdout
+sys.stdout = out
+t0 = time.perf_counter()
+rc = main(["listen", "-", "--json", *argv])
+wall = time.perf_counter() - t0
+sys.stdout = real
+lines = out.getvalue().strip().splitlines()
+final = json.loads(lines[-1]) if not lines[-1].startswith("}") else json.loads(out.getvalue())
+print(json.dumps({"rc": rc, "wall_s": wall, "updates": len(lines) - 1 if "--live" in argv else 0,
+                  "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  "beats": final["beats_found"], "rate": final["rate_s_per_day"],
+                  "amplitude": final["amplitude_deg"]}))
+"""
+
+
+def stream(folder: Path) -> dict:
+    rows = []
+    for label, seconds, argv in (
+        ("listen - (1 hour)", 3600.0, []),
+        ("listen - --live --update-s 10 (10 min)", 600.0, ["--live", "--update-s", "10"]),
+    ):
+        wav = folder / "stream.wav"
+        truth = _render_watch(wav, 28800, 280.0, 52.0, seconds, 20.0, 900)
+        res = subprocess.run(
+            [sys.executable, "-c", _STREAM_CHILD, str(wav), "--lift-angle", "52", *argv],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        d = json.loads(res.stdout.strip().splitlines()[-1])
+        rows.append(
+            {
+                "run": label,
+                "audio (s)": seconds,
+                "wall (s)": d["wall_s"],
+                "audio s per wall s": seconds / d["wall_s"],
+                "peak RSS (MB)": d["rss_mb"],
+                "updates": d["updates"],
+                "beats found": d["beats"],
+                "rate (s/day, true 5)": d["rate"],
+                "amplitude (°, true 280)": d["amplitude"],
+            }
+        )
+        assert truth.amplitude_deg == 280.0
+        wav.unlink()
+    notes = (
+        "A 28,800/h watch (280°, lift angle 52°, 20 dB) piped through standard input into a "
+        "fresh process (the same process reads, spools and analyses). The stream is copied "
+        "block by block into a WAV on disk and analysed by the file path in bounded blocks, "
+        "so memory does not grow with its length. Live mode measures every 10-s stretch "
+        "(with 2 s of overlap) on its own as it arrives — templates, beat search and sounds "
+        "learned afresh each time — and then the whole stream once more for the summary."
+    )
+    return {"title": "streams: standard input and live mode", "rows": rows, "notes": notes}
+
+
 def run() -> list[dict]:
+    chosen = os.environ.get("HOROLAB_BENCH_AUDIO", "hour,comparison,amplitude,stream")
+    chosen = {c.strip() for c in chosen.split(",")}
     with tempfile.TemporaryDirectory(prefix="horolab-bench-audio-") as tmp:
         folder = Path(tmp)
-        out = [hour_long(folder), comparison(folder)]
+        out = []
+        if "hour" in chosen:
+            out.append(hour_long(folder))
+        if "comparison" in chosen:
+            out.append(comparison(folder))
+        if "amplitude" in chosen:
+            out.extend(amplitude(folder))
+        if "stream" in chosen:
+            out.append(stream(folder))
         for f in folder.iterdir():
             os.unlink(f)
     return out
