@@ -40,6 +40,42 @@ def check_writable(path: str | os.PathLike[str], force: bool) -> Path:
     return p
 
 
+def check_output(
+    path: str | os.PathLike[str],
+    force: bool = False,
+    option: str | None = None,
+    sidecar: bool = False,
+) -> Path:
+    """Check, before the long work, that ``path`` (and its sidecar) can be written.
+
+    Beyond :func:`check_writable` (new or ``force``, not a folder, folder exists) a
+    temporary file is made and removed in the folder, so that a read-only or
+    full file system, a missing permission or a name too long fails now, not after
+    the run. ``option`` (``"--out"``) starts the message, which names the path.
+    """
+    label = f"{option} " if option else ""
+    if "\0" in os.fspath(path):
+        raise HorolabError(f"{label}{os.fspath(path)!r}: a file name cannot hold a NUL byte")
+    p = Path(path)
+    try:
+        check_writable(p, force)
+        if sidecar:
+            check_writable(sidecar_path(p), force)
+    except HorolabError as exc:
+        raise HorolabError(f"{label}{exc}") from None
+    except OSError as exc:  # e.g. a name too long to look up
+        raise HorolabError(f"{label}{p}: cannot be written ({exc.strerror})") from None
+    parent = p.parent if str(p.parent) else Path(".")
+    for name in [p.name, sidecar_path(p).name] if sidecar else [p.name]:
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=parent)
+        except OSError as exc:
+            raise HorolabError(f"{label}{p}: cannot write in {parent} ({exc.strerror})") from None
+        os.close(fd)
+        os.unlink(tmp)
+    return p
+
+
 def _umask_mode() -> int:
     mask = os.umask(0)
     os.umask(mask)

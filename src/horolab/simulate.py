@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,6 +25,7 @@ from .errors import HorolabError
 from .model import Clock
 from .progress import progress_bar
 from .seeds import seed_record, seed_sequence
+from .validate import integer, size_within
 
 #: Columns of the per-period table (``horolab simulate --out``).
 PERIOD_COLUMNS = (
@@ -73,10 +75,63 @@ class SimulationResult:
         return meta
 
 
+#: Most integration steps one run may take: about 5 hours at the single-clock rate of
+#: BENCHMARKS.md (≈ 18 ns a step), and ≈ 2·10⁴ hours of a 1.8 s clock at Δt = 20 µs.
+MAX_STEPS = 10**12
+#: Memory a recorded period needs, bytes: the crossing record (7 floats), two ticks
+#: (2 × 2 floats), the per-period table (10 columns), and a copy of each while the
+#: tables are assembled (measured ≈ 300; rounded up).
+BYTES_PER_PERIOD = 512
+
+
 def _check_periods(periods: int) -> int:
-    if isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 2:
-        raise HorolabError(f"periods = {periods!r} must be an integer >= 2")
-    return int(periods)
+    return integer("periods", periods, 2)
+
+
+def available_memory_bytes() -> int:
+    """Memory this machine can give a run now (psutil's ``available``), bytes."""
+    try:
+        import psutil
+
+        return int(psutil.virtual_memory().available)
+    except ImportError:  # pragma: no cover - psutil comes with distributed
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
+def check_run_size(clocks: Clock | list[Clock], periods: int, name: str = "periods") -> None:
+    """Refuse, before it starts, a run that could not finish or fit in memory.
+
+    The estimate is ``(transient + periods + 1)`` small-amplitude periods of steps
+    Δt per clock, against :data:`MAX_STEPS` (summed over the clocks), and
+    :data:`BYTES_PER_PERIOD` a period against the memory available now.
+    """
+    clocks = [clocks] if isinstance(clocks, Clock) else list(clocks)
+    steps = 0.0
+    crossings = 0
+    for c in clocks:
+        n = _crossings(c, periods)
+        crossings += n
+        steps += _expected_steps(c, periods)
+    if not math.isfinite(steps):
+        raise HorolabError(
+            f"{name} = {periods}: the run's length in steps is not finite "
+            f"(T0 = {clocks[0].pendulum.small_amplitude_period_s!r} s, "
+            f"dt = {clocks[0].integration.dt_s!r} s)"
+        )
+    size_within(
+        f"{name} = {periods}",
+        steps,
+        MAX_STEPS,
+        "integration steps",
+        "ask for fewer periods, or a larger integration.dt_s",
+    )
+    size_within(
+        f"{name} = {periods}",
+        crossings * BYTES_PER_PERIOD / 2**30,
+        available_memory_bytes() / 2**30,
+        "GiB of memory",
+        "that is the memory available now; ask for fewer periods",
+    )
 
 
 def _crossings(clock: Clock, periods: int) -> int:
@@ -125,6 +180,7 @@ def simulate(
     block_steps : steps of noise drawn at a time (results do not depend on it).
     """
     periods = _check_periods(periods)
+    check_run_size(clock, periods)
     ss = seed_sequence(seed)
     rng = np.random.Generator(np.random.PCG64(ss))
     crossings = _crossings(clock, periods)
@@ -155,6 +211,7 @@ def simulate_ensemble(
         if len(seeds) != len(clocks):
             raise HorolabError(f"{len(seeds)} seeds for {len(clocks)} clocks")
         seq = [seed_sequence(s) for s in seeds]
+    check_run_size(clocks, periods)
     rngs = [np.random.Generator(np.random.PCG64(ss)) for ss in seq]
     need = [_crossings(c, periods) for c in clocks]
     enabled = _bar_enabled(progress, sum(_expected_steps(c, periods) for c in clocks))

@@ -7,10 +7,10 @@ import math
 import sys
 
 from ..config import clock_from_config
-from ..errors import HorolabError
-from ..io import check_writable, sidecar_path, to_json, write_table
-from ..simulate import simulate
-from .common import add_clock_options, command_line, config_from_args
+from ..io import check_output, to_json, write_table
+from ..simulate import check_run_size, simulate
+from ..validate import count
+from .common import add_clock_options, check_seed, command_line, config_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,14 +38,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
     clock = clock_from_config(cfg)
-    if args.periods < 2:
-        raise HorolabError(f"--periods {args.periods} must be >= 2")
-    if args.seed is not None and args.seed < 0:
-        raise HorolabError(f"--seed {args.seed} must be >= 0")
-    for path in (args.out, args.ticks_out):
+    periods = count("--periods", args.periods, 2)
+    check_run_size(clock, periods, "--periods")
+    check_seed(args.seed)
+    for option, path in (("--out", args.out), ("--ticks-out", args.ticks_out)):
         if path:
-            check_writable(path, args.force)
-            check_writable(sidecar_path(path), args.force)
+            check_output(path, args.force, option, sidecar=True)
     result = simulate(clock, periods=args.periods, seed=args.seed, progress=args.progress)
     meta = result.metadata(command_line())
     if args.out:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from ..errors import HorolabError
-from ._validate import choice, non_negative, positive
+from ._validate import choice, in_range, non_negative, positive
 
 GRASSHOPPER_FORMS = ("driving", "driving-memoryless", "paper")
 CHRONOMETER_SWINGS = ("one", "both")
@@ -138,7 +138,14 @@ class ChronometerEscapement(Escapement):
 
     def __post_init__(self) -> None:
         non_negative("escapement.torque_Nm", self.torque_Nm)
-        positive("escapement.half_width_rad", self.half_width_rad)
+        in_range(
+            "escapement.half_width_rad",
+            self.half_width_rad,
+            0.0,
+            math.pi,
+            lo_open=True,
+            hi_open=True,
+        )
         choice("escapement.swings", self.swings, CHRONOMETER_SWINGS)
 
     def kernel_params(self) -> tuple[int, float, float, float]:

@@ -20,7 +20,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import HorolabError
-from ._validate import choice, positive
+from ._validate import choice, in_range, integer, positive
 
 MB_SIGNS = ("paper", "random", "mean-removed")
 RAW_NONE, RAW_NORMAL, RAW_UNIFORM = 0, 1, 2
@@ -191,6 +191,11 @@ class MaxwellBoltzmannNoise(Noise):
 
 
 GAS_SOURCES = ("run", "fit")
+#: Kick distributions of the gas (:data:`horolab.gas.params.KICKS`).
+GAS_KICKS = ("normal", "uniform")
+#: Largest wall-hit table (a gas run makes about one escapement hit per 30 steps, so
+#: 10⁶ samples take about 3·10⁷ gas steps, seconds).
+GAS_MAX_SAMPLES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -228,12 +233,23 @@ class GasNoise(Noise):
 
     def __post_init__(self) -> None:
         positive("noise.torque_scale_Nm", self.torque_scale_Nm)
-        positive("noise.particles", self.particles)
-        positive("noise.restitution", self.restitution)
+        # whole floats (TOML 10.0) are stored as the ints the gas needs
+        object.__setattr__(self, "particles", integer("noise.particles", self.particles, 1))
+        in_range("noise.restitution", self.restitution, 0.0, 1.0, lo_open=True)
         positive("noise.kick_std", self.kick_std)
-        positive("noise.samples", self.samples)
+        choice("noise.kick", self.kick, GAS_KICKS)
+        object.__setattr__(self, "gas_seed", integer("noise.gas_seed", self.gas_seed, 0))
+        object.__setattr__(
+            self, "samples", integer("noise.samples", self.samples, 10, GAS_MAX_SAMPLES)
+        )
         choice("noise.source", self.source, GAS_SOURCES)
         choice("noise.sign", self.sign, ("mean-removed", "paper"))
+        from ..gas.noise import gas_params_from  # the gas's own checks (e.g. the rods fit)
+
+        try:
+            gas_params_from(self)
+        except HorolabError as exc:
+            raise HorolabError(f"noise (gas): {exc}") from None
 
     def table(self) -> np.ndarray:
         """The wall-momentum table J (dimensionless), made reproducibly from ``gas_seed``."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..errors import HorolabError
 from ._validate import positive
 
 
@@ -70,6 +71,17 @@ class Pendulum:
         positive("pendulum.gravity_m_s2", self.gravity_m_s2)
         if self.inertia_kg_m2 is not None:
             positive("pendulum.inertia_kg_m2", self.inertia_kg_m2)
+        try:  # values each fine alone can still make a pendulum without a finite period
+            derived = (self.inertia, self.omega0, self.small_amplitude_period_s, self.damping_Nms)
+        except (OverflowError, ZeroDivisionError):
+            derived = (math.nan,)
+        if not all(math.isfinite(v) and v > 0 for v in derived):
+            raise HorolabError(
+                f"pendulum: length_m = {self.length_m!r}, mass_kg = {self.mass_kg!r}, "
+                f"gravity_m_s2 = {self.gravity_m_s2!r}, inertia_kg_m2 = {self.inertia_kg_m2!r}, "
+                f"quality_factor = {self.quality_factor!r} give no finite, positive inertia, "
+                "frequency and damping"
+            )
 
     @property
     def inertia(self) -> float:

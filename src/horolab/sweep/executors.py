@@ -18,6 +18,8 @@ import concurrent.futures as cf
 import itertools
 import multiprocessing
 import os
+import sys
+import threading
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol
 
@@ -52,6 +54,9 @@ class LocalExecutor:
     ``with`` block), so that repeated sweeps pay the start-up once. As with any
     spawned pool, a script that uses it needs the ``if __name__ == "__main__":`` guard. At most
     ``2 * workers`` points are queued at a time, so an interrupt cancels quickly.
+
+    Workers never outlive the process that started them, whatever ends it (SIGKILL
+    included): see :func:`exit_with_parent`.
     """
 
     def __init__(self, workers: int | None = None, context: str = "spawn") -> None:
@@ -76,8 +81,8 @@ class LocalExecutor:
             self._pool = cf.ProcessPoolExecutor(
                 max_workers=self.workers,
                 mp_context=ctx,
-                initializer=_share_cores,
-                initargs=(threads,),
+                initializer=_worker_start,
+                initargs=(threads, os.getpid()),
             )
         return self._pool
 
@@ -243,6 +248,50 @@ def _share_cores(threads: int) -> None:
     if threads < 0:
         threads = max(1, available_cores() // -threads)
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+
+
+#: How often the watchdog of :func:`exit_with_parent` looks for its parent, s.
+WATCHDOG_INTERVAL_S = 0.5
+_PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
+
+
+def exit_with_parent(parent_pid: int, interval_s: float = WATCHDOG_INTERVAL_S) -> None:
+    """Make this process end when the process ``parent_pid`` (its parent) ends.
+
+    Two mechanisms, so that a worker left behind is impossible whatever kills the
+    parent: on Linux the kernel sends this process SIGKILL when its parent dies
+    (``prctl(PR_SET_PDEATHSIG)``); everywhere a daemon thread polls
+    ``os.getppid()`` every ``interval_s`` and exits the process once it no longer
+    names ``parent_pid`` (the orphan has been handed to another process). The
+    thread needs the interpreter lock, so it is the fallback, not the first line.
+    The parent must already be running this process's creation in its main thread
+    (Linux ties the signal to the creating thread); :class:`LocalExecutor` does.
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl: the thread
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent_pid:
+                os._exit(1)
+            threading.Event().wait(interval_s)
+
+    threading.Thread(target=watch, name="horolab-parent-watchdog", daemon=True).start()
+
+
+def _worker_start(threads: int, parent_pid: int) -> None:
+    """Initializer of a :class:`LocalExecutor` worker: end with the parent; share the cores."""
+    exit_with_parent(parent_pid)
+    _share_cores(threads)
 
 
 def _horolab_version() -> str:

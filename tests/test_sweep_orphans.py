@@ -1,0 +1,137 @@
+"""Nothing left behind: a sweep's worker processes end when the sweep's process dies,
+whatever kills it (SIGKILL included, which no handler of the parent can catch)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL is POSIX")
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = SRC + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def _alive(pids: list[int]) -> list[int]:
+    """The pids that still run (a zombie waiting for a reaper has ended)."""
+    alive = []
+    for pid in pids:
+        try:
+            if psutil.Process(pid).status() != psutil.STATUS_ZOMBIE:
+                alive.append(pid)
+        except psutil.NoSuchProcess:
+            pass
+    return alive
+
+
+def _wait_gone(pids: list[int], timeout_s: float) -> list[int]:
+    deadline = time.monotonic() + timeout_s
+    while _alive(pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return _alive(pids)
+
+
+def _kill(pids: list[int]) -> None:
+    for pid in _alive(pids):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def test_sigkilled_sweep_leaves_no_workers(tmp_path):
+    # a sweep far too long to finish in the test, on two worker processes
+    cmd = [
+        sys.executable,
+        "-m",
+        "horolab",
+        "sweep",
+        "--preset",
+        "fig5",
+        "--grid",
+        "pendulum.quality_factor=1000,2000,3000,4000",
+        "--periods",
+        "200000",
+        "--workers",
+        "2",
+        "--batch",
+        "1",
+        "--no-progress",
+        "--out",
+        str(tmp_path / "sweep.parquet"),
+    ]
+    proc = subprocess.Popen(
+        cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=tmp_path
+    )
+    workers: list[int] = []
+    try:
+        parent = psutil.Process(proc.pid)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            children = parent.children(recursive=True)
+            workers = [c.pid for c in children if "spawn_main" in " ".join(c.cmdline())]
+            if len(workers) >= 2:
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, proc.stderr.read().decode()
+        assert len(workers) >= 2, "the sweep did not start its worker processes"
+        everything = [c.pid for c in parent.children(recursive=True)]
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+        left = _wait_gone(everything, timeout_s=5.0)
+        assert left == [], f"processes left behind after the sweep was killed: {left}"
+    finally:
+        _kill([proc.pid, *workers])
+        proc.stderr.close()
+
+
+def test_watchdog_ends_an_orphan_without_the_kernel_signal(tmp_path):
+    """The portable fallback alone (the Linux parent-death signal left out): an orphan
+    notices within a few watchdog intervals that its parent is gone."""
+    child = textwrap.dedent(
+        """
+        import os, sys, time
+        sys.platform = "portable"  # skip PR_SET_PDEATHSIG: test the thread
+        from horolab.sweep.executors import exit_with_parent
+        exit_with_parent(os.getppid(), interval_s=0.1)
+        print("armed", flush=True)
+        time.sleep(120)
+        """
+    )
+    parent = textwrap.dedent(
+        f"""
+        import subprocess, sys, time
+        c = subprocess.Popen([sys.executable, "-c", {child!r}], stdout=subprocess.PIPE)
+        assert c.stdout.readline().strip() == b"armed"
+        print(c.pid, flush=True)
+        time.sleep(120)
+        """
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", parent], env=_env(), stdout=subprocess.PIPE, cwd=tmp_path
+    )
+    child_pid = None
+    try:
+        child_pid = int(proc.stdout.readline())
+        assert _alive([child_pid]) == [child_pid]
+        time.sleep(0.5)
+        assert _alive([child_pid]) == [child_pid], "the child must live while its parent does"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+        assert _wait_gone([child_pid], timeout_s=3.0) == []
+    finally:
+        _kill([proc.pid] + ([child_pid] if child_pid else []))
+        proc.stdout.close()
