@@ -197,7 +197,7 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """
     p = Path(path)
     if not p.is_file():
-        raise HorolabError(f"{p}: no such file")
+        raise HorolabError(f"{p}: no such file" if not p.exists() else f"{p}: not a file")
     if p.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
 
@@ -211,6 +211,10 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
             rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
     except UnicodeDecodeError:
         raise HorolabError(f"{p}: not a text table (CSV)") from None
+    except csv.Error as exc:  # a field beyond csv.field_size_limit(), a NUL byte, ...
+        raise HorolabError(f"{p}: not a readable CSV table ({exc})") from None
+    except OSError as exc:
+        raise HorolabError(f"{p}: cannot be read ({exc.strerror})") from None
     if not rows:
         raise HorolabError(f"{p}: the file is empty")
     header = [h.strip() for h in rows[0]]

@@ -28,8 +28,14 @@ def as_series(values: ArrayLike, name: str, min_count: int = 2) -> np.ndarray:
     return a
 
 
+#: Periods the analysis accepts, s: a nanosecond to about 30 years. Beyond them squares
+#: and sums of the statistics leave the range of a float (1e-300 s, 1e200 s).
+PERIOD_RANGE_S = (1e-9, 1e9)
+
+
 def as_periods(periods_s: ArrayLike, min_count: int = 2, name: str = "periods_s") -> np.ndarray:
-    """Periods as a finite, strictly positive float64 array (seconds)."""
+    """Periods as a finite, strictly positive float64 array (seconds), each inside
+    :data:`PERIOD_RANGE_S`."""
     a = as_series(periods_s, name, min_count=min_count)
     bad = a <= 0
     if bad.any():
@@ -37,6 +43,14 @@ def as_periods(periods_s: ArrayLike, min_count: int = 2, name: str = "periods_s"
         raise HorolabError(
             f"{name}: {int(bad.sum())} period(s) are zero or negative (first at index {first}, "
             f"value {float(a[first])!r}); periods must be > 0 s"
+        )
+    lo, hi = PERIOD_RANGE_S
+    bad = (a < lo) | (a > hi)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise HorolabError(
+            f"{name}: {int(bad.sum())} period(s) lie outside [{lo:g}, {hi:g}] s (first at index "
+            f"{first}, value {float(a[first])!r}); periods must lie inside that range"
         )
     return a
 

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import HorolabError
+from ..validate import count
 from ._results import Result
 from ._validate import as_periods, positive
 from .accuracy import (
@@ -316,6 +317,7 @@ def analyze_periods(
     _check_options(
         box_k_min, box_k_max, box_cover, length_method, dfa_scales, rs_scales, higuchi_k_max, bins
     )
+    count("n_surrogates", n_surrogates, 0, MAX_SURROGATES)
     skipped: dict[str, str] = {}
 
     def attempt(name: str, fn: Callable[[], T]) -> T | None:
@@ -466,7 +468,13 @@ def _check_options(
     if higuchi_k_max is not None:
         require(higuchi_k_max >= 2, f"Higuchi k_max must be >= 2; got {higuchi_k_max}")
     if bins is not None:
-        require(bins >= 1, f"bins must be >= 1; got {bins}")
+        count("bins", bins, 1, MAX_BINS)
+
+
+#: Most histogram bins (a bin per period of a 10⁶-period record).
+MAX_BINS = 1_000_000
+#: Most fGn surrogates for the Hurst uncertainties (each is a record as long as the data).
+MAX_SURROGATES = 10_000
 
 
 def _fmt(x: Any, spec: str = ".6g", unit: str = "") -> str:

@@ -132,23 +132,27 @@ def _check_plot_dir(path: str, force: bool) -> None:
     from pathlib import Path
 
     from ..analysis.plots import PLOT_FILES
-    from ..io import check_writable
+    from ..io import check_output
 
     d = Path(path)
     if d.exists() and not d.is_dir():
         raise HorolabError(f"--plot {d}: exists and is not a directory")
-    parent = d.parent if str(d.parent) else Path(".")
-    if not d.exists() and not parent.is_dir():
-        raise HorolabError(f"--plot {d}: folder {parent} does not exist")
-    if d.is_dir():
+    if not d.exists():
+        # the folder will be made: its parent must take it
+        check_output(d, force, "--plot")
+    else:
         for name in PLOT_FILES.values():
-            check_writable(d / name, force)
+            check_output(d / name, force, "--plot")
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    if args.ticks_per_period < 1:
-        raise HorolabError(f"--ticks-per-period {args.ticks_per_period} must be >= 1")
-    if args.surrogates < 0:
-        raise HorolabError(f"--surrogates {args.surrogates} must be >= 0")
-    if args.bins is not None and args.bins < 1:
-        raise HorolabError(f"--bins {args.bins} must be >= 1")
+    from ..analysis._validate import PERIOD_RANGE_S
+    from ..analysis.report import MAX_BINS, MAX_SURROGATES
+    from ..validate import count, in_range
+
+    count("--ticks-per-period", args.ticks_per_period, 1, 1_000_000)
+    count("--surrogates", args.surrogates, 0, MAX_SURROGATES)
+    if args.bins is not None:
+        count("--bins", args.bins, 1, MAX_BINS)
+    if args.reference_period is not None:
+        in_range("--reference-period", args.reference_period, *PERIOD_RANGE_S, unit="s")
