@@ -234,6 +234,24 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     return out
 
 
+def numeric_column(
+    table: Mapping[str, np.ndarray], name: str, where: str | os.PathLike[str]
+) -> np.ndarray:
+    """Column ``name`` of a table from :func:`read_table` as float64, or a one-line error
+    naming the file, the column and the first value that is not a number."""
+    col = np.asarray(table[name])
+    if col.dtype == object or col.dtype.kind in "USb":
+        for i, v in enumerate(col):
+            if not isinstance(v, (int, float)) and not _is_number(str(v)):
+                raise HorolabError(
+                    f"{where}: column {name!r} must hold numbers (row {i + 1}: {v!r})"
+                )
+    try:
+        return col.astype(np.float64)
+    except (TypeError, ValueError):
+        raise HorolabError(f"{where}: column {name!r} must hold numbers") from None
+
+
 def _is_number(s: str) -> bool:
     try:
         float(s)

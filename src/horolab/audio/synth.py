@@ -27,6 +27,14 @@ import numpy as np
 
 from ..errors import HorolabError
 from ..seeds import seed_sequence
+from ..validate import size_within
+
+#: Longest recording rendered, s (four hours: 318 MB a channel-hour at 44.1 kHz, 16 bit).
+MAX_DURATION_S = 4 * 3600.0
+#: Most ticks in a recording (checked before any array is made): 4 h of a 1 ms beat.
+MAX_TICKS = 30_000_000
+#: Most knocks, and most bursts, a recording may hold (their expected number).
+MAX_EVENTS = 1_000_000
 
 #: Frames rendered per block (fixed: the noise of block ``b`` is drawn from its own
 #: seed, so the samples do not depend on how a caller groups blocks).
@@ -40,6 +48,14 @@ def _finite(name: str, value: float, lo: float | None = None, lo_open: bool = Fa
         raise HorolabError(f"{name} = {value} must be finite")
     if lo is not None and (value <= lo if lo_open else value < lo):
         raise HorolabError(f"{name} = {value} must be {'>' if lo_open else '>='} {lo}")
+
+
+def _check_duration(duration_s: float) -> None:
+    if duration_s > MAX_DURATION_S:
+        raise HorolabError(
+            f"duration = {duration_s!r} s is longer than the {MAX_DURATION_S:.0f} s "
+            "(4 hours) a recording may last"
+        )
 
 
 @dataclass(frozen=True)
@@ -225,7 +241,15 @@ def regular_ticks(
     _finite("beat error (ms)", beat_error_ms)
     _finite("jitter (s)", jitter_s, 0.0)
     _finite("first tick (s)", first_tick_s, 0.0)
+    _check_duration(duration_s)
     period = period_s * 86400.0 / (86400.0 + rate_s_per_day)
+    size_within(
+        f"period = {period_s!r} s over duration = {duration_s!r} s",
+        2.0 * max(duration_s - first_tick_s, 0.0) / period,
+        MAX_TICKS,
+        "ticks",
+        "give a longer period or a shorter duration",
+    )
     be = beat_error_ms * 1e-3
     if abs(be) >= 0.5 * period:
         raise HorolabError(
@@ -320,7 +344,16 @@ def plan(
     if duration_s is None:
         duration_s = (float(t[-1]) if t.size else 0.0) + 0.5
     _finite("duration (s)", duration_s, 0.0, lo_open=True)
+    _check_duration(duration_s)
     keep = (t >= 0) & (t < duration_s)
+    size_within(f"{int(keep.sum())} ticks", float(keep.sum()), MAX_TICKS, "ticks")
+    for what, rate in (("knock", settings.knock_rate_hz), ("burst", settings.burst_rate_hz)):
+        size_within(
+            f"{what} rate = {rate!r}/s over {duration_s!r} s",
+            rate * duration_s,
+            MAX_EVENTS,
+            f"{what}s",
+        )
     t, s = t[keep], s[keep]
     fs = settings.sample_rate_hz
     frames = int(round(duration_s * fs))

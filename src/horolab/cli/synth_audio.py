@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from ..errors import HorolabError
-from ..io import check_writable, read_table, sidecar_path, write_json, write_table
+from ..io import check_output, numeric_column, read_table, sidecar_path, write_json, write_table
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -164,13 +164,18 @@ def run(args: argparse.Namespace) -> int:
     from ..audio.synth import SynthSettings, TickSound, iter_render, plan, regular_ticks
     from ..audio.synth import seed_sequence as make_seed
     from ..audio.wav import audio_format, write_wav
-    from .common import command_line
+    from ..validate import number, positive
+    from .common import check_seed, command_line
 
-    check_writable(args.out, args.force)
-    check_writable(sidecar_path(args.out), args.force)
     audio_format(args.out, args.subtype)
+    check_output(args.out, args.force, "OUT", sidecar=True)
     if args.truth_out:
-        check_writable(args.truth_out, args.force)
+        check_output(args.truth_out, args.force, "--truth-out")
+    check_seed(args.seed)
+    if args.time_offset is not None:
+        number("--time-offset", args.time_offset)
+    if args.duration is not None:
+        positive("--duration", args.duration)
     ss = make_seed(args.seed)
     tick = TickSound(args.tick_frequency, args.tick_decay, args.tick_attack)
     left = None
@@ -193,8 +198,8 @@ def run(args: argparse.Namespace) -> int:
         for col in ("time_s", "side"):
             if col not in table:
                 raise HorolabError(f"{args.ticks}: no column {col!r} (need time_s and side)")
-        t = np.asarray(table["time_s"], dtype=np.float64)
-        side = np.asarray(table["side"])
+        t = numeric_column(table, "time_s", args.ticks)
+        side = numeric_column(table, "side", args.ticks)
         if t.size == 0:
             raise HorolabError(f"{args.ticks}: the tick table is empty")
         offset = args.time_offset if args.time_offset is not None else 0.5 - float(np.min(t))
@@ -213,8 +218,6 @@ def run(args: argparse.Namespace) -> int:
         )
         t, side, truth = train.time_s, train.side, train.truth
     p = plan(t, side, settings, seed=ss, duration_s=duration)
-    if p.frames > 4 * 3600 * settings.sample_rate_hz:
-        raise HorolabError(f"duration {p.duration_s:.0f} s is longer than the 4 hours allowed")
     written = write_wav(
         args.out, iter_render(p, 8 * 65536), settings.sample_rate_hz, args.subtype, args.force
     )
