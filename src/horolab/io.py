@@ -76,6 +76,29 @@ def check_output(
     return p
 
 
+def check_output_dir(path: str | os.PathLike[str], option: str | None = None) -> Path:
+    """Check, before the long work, that folder ``path`` exists or can be made, and that
+    files can be written in it (the nearest existing folder above it is probed)."""
+    label = f"{option} " if option else ""
+    if "\0" in os.fspath(path):
+        raise HorolabError(f"{label}{os.fspath(path)!r}: a folder name cannot hold a NUL byte")
+    p = Path(path)
+    try:
+        if p.exists() and not p.is_dir():
+            raise HorolabError(f"{label}{p}: exists and is not a folder")
+        probe = p
+        while not probe.exists():
+            probe = probe.parent
+        if not probe.is_dir():
+            raise HorolabError(f"{label}{p}: {probe} is a file, so the folder cannot be made")
+        fd, tmp = tempfile.mkstemp(prefix=".horolab-probe.", suffix=".tmp", dir=probe)
+    except OSError as exc:
+        raise HorolabError(f"{label}{p}: cannot write there ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(tmp)
+    return p
+
+
 def _umask_mode() -> int:
     mask = os.umask(0)
     os.umask(mask)

@@ -111,7 +111,7 @@ def check_run_size(clocks: Clock | list[Clock], periods: int, name: str = "perio
     for c in clocks:
         n = _crossings(c, periods)
         crossings += n
-        steps += _expected_steps(c, periods)
+        steps += expected_steps(c, periods)
     if not math.isfinite(steps):
         raise HorolabError(
             f"{name} = {periods}: the run's length in steps is not finite "
@@ -138,7 +138,9 @@ def _crossings(clock: Clock, periods: int) -> int:
     return int(clock.integration.transient_periods) + periods + 1
 
 
-def _expected_steps(clock: Clock, periods: int) -> float:
+def expected_steps(clock: Clock, periods: int) -> float:
+    """Integration steps a run of ``periods`` (and the transient) takes, at the
+    small-amplitude period."""
     return (
         _crossings(clock, periods)
         * clock.pendulum.small_amplitude_period_s
@@ -184,7 +186,7 @@ def simulate(
     ss = seed_sequence(seed)
     rng = np.random.Generator(np.random.PCG64(ss))
     crossings = _crossings(clock, periods)
-    enabled = _bar_enabled(progress, _expected_steps(clock, periods))
+    enabled = _bar_enabled(progress, expected_steps(clock, periods))
     kw = {} if block_steps is None else {"block_steps": block_steps}
     with progress_bar(crossings, "simulate", " periods", enabled=enabled) as bar:
         raw = run_clock(clock, crossings, rng, progress=None if bar.disable else bar, **kw)
@@ -214,7 +216,7 @@ def simulate_ensemble(
     check_run_size(clocks, periods)
     rngs = [np.random.Generator(np.random.PCG64(ss)) for ss in seq]
     need = [_crossings(c, periods) for c in clocks]
-    enabled = _bar_enabled(progress, sum(_expected_steps(c, periods) for c in clocks))
+    enabled = _bar_enabled(progress, sum(expected_steps(c, periods) for c in clocks))
     kw = {} if block_steps is None else {"block_steps": block_steps}
     with progress_bar(sum(need), "ensemble", " periods", enabled=enabled) as bar:
         raws = run_ensemble(clocks, need, rngs, progress=None if bar.disable else bar, **kw)

@@ -19,6 +19,24 @@ def check_seed(seed: int | None, option: str = "--seed") -> int | None:
     return None if seed is None else integer(option, seed, 0, MAX_SEED)
 
 
+def check_plot_path(path: str, force: bool, option: str = "--plot") -> None:
+    """A figure file: a format matplotlib writes (by its suffix), and writable now."""
+    from pathlib import Path
+
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    from ..errors import HorolabError
+    from ..io import check_output
+
+    suffix = Path(path).suffix.lower().lstrip(".")
+    formats = sorted(FigureCanvasBase.get_supported_filetypes())
+    if suffix not in formats:
+        raise HorolabError(
+            f"{option} {path}: a figure file needs one of the suffixes {', '.join(formats)}"
+        )
+    check_output(path, force, option)
+
+
 def add_clock_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", help=f"built-in configuration ({', '.join(preset_names())})")
     p.add_argument("--config", metavar="FILE.toml", help="configuration file (TOML)")

@@ -9,6 +9,9 @@ import numpy as np
 
 from ..errors import HorolabError
 
+#: Most bootstrap replicates (each refits every candidate to the wall hits).
+MAX_BOOTSTRAP = 10_000
+
 
 def register(subparsers) -> None:
     from ..gas.params import KICKS, PAPER_STEPS
@@ -61,9 +64,11 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..gas.fit import fit_bulk, fit_wall_hits
-    from ..gas.params import GasParams, has_steady_state
+    from ..gas.params import MAX_WALL_HITS, GasParams, has_steady_state
     from ..gas.run import seed_from, simulate_gas
-    from ..io import check_writable, sidecar_path, to_json, write_table
+    from ..io import check_output, to_json, write_table
+    from ..validate import count
+    from .common import check_seed
 
     params = GasParams(
         n_particles=args.particles,
@@ -77,16 +82,16 @@ def run(args: argparse.Namespace) -> int:
         steps=args.steps,
         initial_kT=args.initial_kT,
     )
-    seed = seed_from(args.seed)
-    if args.bootstrap < 0:
-        raise HorolabError(f"--bootstrap {args.bootstrap}: must be >= 0")
+    seed = seed_from(check_seed(args.seed))
+    count("--bootstrap", args.bootstrap, 0, MAX_BOOTSTRAP)
+    if args.min_wall_hits is not None:
+        count("--min-wall-hits", args.min_wall_hits, 0, MAX_WALL_HITS)
     if args.out:
-        check_writable(args.out, args.force)
-        check_writable(sidecar_path(args.out), args.force)
+        check_output(args.out, args.force, "--out", sidecar=True)
     if args.plot:
         if not args.plot.lower().endswith(".png"):
             raise HorolabError(f"--plot {args.plot}: must be a .png file")
-        check_writable(args.plot, args.force)
+        check_output(args.plot, args.force, "--plot")
 
     result = simulate_gas(params, seed, min_wall_hits=args.min_wall_hits)
     speeds = result.escapement_speeds()

@@ -7,7 +7,8 @@ import math
 import sys
 
 from ..errors import HorolabError
-from ..io import check_writable, sidecar_path, to_json, write_table
+from ..io import check_output, to_json, write_table
+from .common import check_plot_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -81,12 +82,11 @@ def run(args: argparse.Namespace) -> int:
         raise HorolabError("--highpass applies to --method robust only")
     if args.highpass is not None and not (math.isfinite(args.highpass) and args.highpass >= 0):
         raise HorolabError(f"--highpass {args.highpass} must be a number >= 0 (Hz)")
-    for path in (args.out, args.periods_out):
+    for option, path in (("--out", args.out), ("--periods-out", args.periods_out)):
         if path:
-            check_writable(path, args.force)
-            check_writable(sidecar_path(path), args.force)
+            check_output(path, args.force, option, sidecar=True)
     if args.plot:
-        check_writable(args.plot, args.force)
+        check_plot_path(args.plot, args.force)
     if args.method == "paper":
         settings = PaperSettings(threshold=args.threshold)
     else:

@@ -8,6 +8,8 @@ from pathlib import Path
 
 from ..errors import HorolabError
 from ..figures import FIGURE_NAMES
+from ..io import check_output_dir
+from .common import check_seed
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -47,8 +49,8 @@ def run(args: argparse.Namespace) -> int:
     from ..figures.base import Context
     from ..figures.run import reproduce
 
-    if args.seed < 0:
-        raise HorolabError(f"--seed {args.seed} must be >= 0")
+    check_seed(args.seed)
+    check_output_dir(args.out, "--out")
     if args.workers is not None:
         import numba
 

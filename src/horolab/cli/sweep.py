@@ -6,9 +6,9 @@ import argparse
 import math
 import sys
 
-from ..errors import HorolabError
 from ..io import to_json
-from .common import add_clock_options, command_line, config_from_args
+from ..validate import count
+from .common import add_clock_options, check_seed, command_line, config_from_args
 
 #: Summary fields the command prints per run.
 SHOWN = ("mean_period_s", "std_period_s", "accuracy_N", "entropy_per_period_J_per_K")
@@ -75,14 +75,13 @@ def run(args: argparse.Namespace) -> int:
     from ..sweep.store import check_outputs
 
     cfg = config_from_args(args)
-    if args.workers is not None and args.workers < 1:
-        raise HorolabError(f"--workers {args.workers} must be >= 1")
-    if args.periods < 2:
-        raise HorolabError(f"--periods {args.periods} must be >= 2")
-    if args.repeats < 1:
-        raise HorolabError(f"--repeats {args.repeats} must be >= 1")
-    if args.batch is not None and args.batch < 1:
-        raise HorolabError(f"--batch {args.batch} must be >= 1")
+    if args.workers is not None:  # more processes than cores only slow each other down
+        count("--workers", args.workers, 1, 8 * available_cores())
+    count("--periods", args.periods, 2)
+    count("--repeats", args.repeats, 1)
+    if args.batch is not None:
+        count("--batch", args.batch, 1)
+    check_seed(args.seed)
     plan = make_plan(cfg, args.grids, args.periods, args.seed, args.repeats)  # fail early
     if args.out:
         check_outputs(args.out, args.force)

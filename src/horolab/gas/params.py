@@ -47,10 +47,20 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 from ..errors import HorolabError
+from ..validate import size_within
 
 #: Default number of steps: about 3*10^4 particle-particle collisions with the
 #: paper's parameters (N = 10, d = 0.01, eps = 0.999, dt = 0.01, kick sd 0.01).
 PAPER_STEPS = 72_000
+
+#: Most steps of one gas run: about 3 minutes at the rate of BENCHMARKS.md (6·10⁶
+#: steps/s for the paper's gas), and ≈ 3·10⁷ wall hits (0.5 GB) kept.
+MAX_STEPS = 10**9
+#: Most particles (the kernel's work grows with N per step).
+MAX_PARTICLES = 100_000
+#: Most escapement-wall hits a run may be asked to wait for (``min_wall_hits``): at
+#: about one hit per 30 steps, 3·10⁸ steps.
+MAX_WALL_HITS = 10_000_000
 
 #: Kick distributions the model knows.
 KICKS = ("normal", "uniform")
@@ -102,6 +112,15 @@ class GasParams:
     def __post_init__(self) -> None:
         _check_int("n_particles", self.n_particles, 1)
         _check_int("steps", self.steps, 1)
+        if self.n_particles > MAX_PARTICLES:
+            raise HorolabError(f"n_particles = {self.n_particles}: must be <= {MAX_PARTICLES}")
+        size_within(
+            f"steps = {self.steps}",
+            self.steps,
+            MAX_STEPS,
+            "gas steps",
+            "the limit is about 3 minutes at the measured 6e6 steps/s",
+        )
         for name in ("diameter", "length", "dt"):
             value = getattr(self, name)
             _check_real(name, value)

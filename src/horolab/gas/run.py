@@ -42,7 +42,13 @@ import numpy as np
 from ..errors import HorolabError
 from ..progress import progress_bar
 from . import kernel as K
-from .params import GasParams, has_steady_state, predicted_heating_time, predicted_temperature
+from .params import (
+    MAX_WALL_HITS,
+    GasParams,
+    has_steady_state,
+    predicted_heating_time,
+    predicted_temperature,
+)
 
 #: Default number of steps per kernel call (results do not depend on it).
 CHUNK_STEPS = 1 << 15
@@ -340,6 +346,8 @@ def simulate_gas(
         isinstance(min_wall_hits, bool) or not isinstance(min_wall_hits, int) or min_wall_hits < 0
     ):
         raise HorolabError(f"min_wall_hits = {min_wall_hits!r}: must be an integer >= 0")
+    if min_wall_hits is not None and min_wall_hits > MAX_WALL_HITS:
+        raise HorolabError(f"min_wall_hits = {min_wall_hits!r}: must be <= {MAX_WALL_HITS}")
 
     rng = np.random.default_rng(seed)
     x, v = initial_state(params, rng)

@@ -18,6 +18,7 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 import secrets
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -28,6 +29,8 @@ import numpy as np
 from .. import __version__
 from ..config import apply_set, clock_from_config, clock_to_config
 from ..errors import HorolabError
+from ..simulate import MAX_STEPS, check_run_size, expected_steps
+from ..validate import size_within
 from .grid import GridAxis, as_axes, grid_error, validate_axis
 
 #: Seeds are integers in [0, 2**63) so that they fit a Parquet int64 column.
@@ -157,6 +160,10 @@ def _lookup(config: dict[str, Any], key: str) -> Any:
 _MISSING = object()
 
 
+#: Most runs (points × repeats) one sweep may hold.
+MAX_RUNS = 1_000_000
+
+
 def make_plan(
     base_config: dict[str, Any],
     grid: Iterable[str | GridAxis] | Mapping[str, Sequence[Any]] | None,
@@ -182,7 +189,16 @@ def make_plan(
     axes = as_axes(grid)
     for axis in axes:
         validate_axis(base, axis)
+    n_points = math.prod(len(a.values) for a in axes)
+    size_within(
+        f"{n_points} grid points × repeats = {repeats}",
+        n_points * int(repeats),
+        MAX_RUNS,
+        "runs",
+        "ask for fewer points or repeats",
+    )
     points: list[Point] = []
+    clocks = []
     combos = itertools.product(*(a.values for a in axes))
     for index, combo in enumerate(combos):
         cfg = base
@@ -192,7 +208,8 @@ def make_plan(
             except HorolabError as exc:
                 raise grid_error(axis, value, exc) from None
         try:
-            full = clock_to_config(clock_from_config(cfg))
+            clock = clock_from_config(cfg)
+            full = clock_to_config(clock)
         except (HorolabError, TypeError, ValueError) as exc:
             where = ", ".join(f"{a.key}={v!r}" for a, v in zip(axes, combo, strict=True))
             raise HorolabError(f"grid point {index} ({where}): {exc}") from None
@@ -206,7 +223,19 @@ def make_plan(
                     f"{', '.join(later) or '(another key)'}; give the kind first"
                 )
             values.append((axis.key, got))
+        clocks.append(clock)
         for r in range(int(repeats)):
             points.append(Point(index, r, tuple(values), full, int(periods), root, (index, r)))
+    # the whole sweep's steps against one run's limit (memory is per run, in the workers)
+    steps = sum(expected_steps(c, int(periods)) for c in clocks) * int(repeats)
+    size_within(
+        f"periods = {periods} over {len(points)} runs",
+        steps,
+        MAX_STEPS,
+        "integration steps",
+        "ask for fewer periods, points or repeats",
+    )
+    if clocks:  # the memory of the longest run
+        check_run_size(max(clocks, key=lambda c: c.integration.transient_periods), int(periods))
     seed_given = given is not None
     return Plan(base, tuple(axes), int(periods), int(repeats), root, seed_given, tuple(points))

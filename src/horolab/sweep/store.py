@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import HorolabError
-from ..io import check_writable, sidecar_path, to_json, write_json
+from ..io import check_output, sidecar_path, to_json, write_json
 from .plan import Plan
 
 JOURNAL_FORMAT = "horolab-sweep-journal"
@@ -255,8 +255,7 @@ def check_outputs(out: str | os.PathLike[str], force: bool) -> Path:
     p = Path(out)
     if p.suffix.lower() != ".parquet":
         raise HorolabError(f"--out {p}: the sweep table is Parquet; name it FILE.parquet")
-    check_writable(p, force)
-    check_writable(sidecar_path(p), force)
+    check_output(p, force, "--out", sidecar=True)
     return p
 
 
