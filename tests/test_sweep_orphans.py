@@ -17,6 +17,8 @@ import pytest
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL is POSIX")
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
+#: Longest start-up of a spawned worker (a fresh interpreter importing horolab).
+STARTUP_S = 60.0
 
 
 def _env() -> dict[str, str]:
@@ -91,11 +93,49 @@ def test_sigkilled_sweep_leaves_no_workers(tmp_path):
         everything = [c.pid for c in parent.children(recursive=True)]
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(10)
-        left = _wait_gone(everything, timeout_s=5.0)
+        # a worker killed while still starting (importing horolab) ends as soon as its
+        # start-up reaches the initializer; on a loaded machine that can take a while
+        left = _wait_gone(everything, timeout_s=STARTUP_S)
         assert left == [], f"processes left behind after the sweep was killed: {left}"
     finally:
         _kill([proc.pid, *workers])
         proc.stderr.close()
+
+
+POOL_SCRIPT = """
+import os, sys, time
+from horolab.sweep import LocalExecutor
+
+if __name__ == "__main__":
+    ex = LocalExecutor(2)
+    pids, deadline = set(), time.monotonic() + 60
+    while len(pids) < 2 and time.monotonic() < deadline:  # each worker has run a task
+        pids |= set(ex.map(os.readlink, ["/proc/self"] * 8))
+    print(" ".join(sorted(pids)), flush=True)
+    time.sleep(300)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self")
+def test_started_workers_end_within_seconds_of_their_parent(tmp_path):
+    """Workers past their start-up (each has run a task) end at once when the process
+    that owns the pool is SIGKILLed."""
+    script = tmp_path / "pool.py"
+    script.write_text(POOL_SCRIPT)
+    proc = subprocess.Popen(
+        [sys.executable, str(script)], env=_env(), stdout=subprocess.PIPE, cwd=tmp_path
+    )
+    workers: list[int] = []
+    try:
+        workers = [int(p) for p in proc.stdout.readline().split()]
+        assert len(workers) == 2, "the pool did not run tasks on two workers"
+        assert _alive(workers) == workers
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+        assert _wait_gone(workers, timeout_s=5.0) == []
+    finally:
+        _kill([proc.pid, *workers])
+        proc.stdout.close()
 
 
 def test_watchdog_ends_an_orphan_without_the_kernel_signal(tmp_path):
