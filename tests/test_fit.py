@@ -180,7 +180,7 @@ def test_too_few_periods_and_unwritable_outputs(tmp_path, capsys):
         ([str(short), "--out", str(tmp_path / "no" / "twin.toml")], "does not exist"),
     ]
     (tmp_path / "plotfile").write_text("x")
-    cases.append(([str(short), "--plot", str(tmp_path / "plotfile")], "not a directory"))
+    cases.append(([str(short), "--plot", str(tmp_path / "plotfile")], "not a folder"))
     for args, needle in cases:
         capsys.readouterr()
         assert main(["fit", *args]) == 2

@@ -40,6 +40,65 @@ def check_writable(path: str | os.PathLike[str], force: bool) -> Path:
     return p
 
 
+def check_output(
+    path: str | os.PathLike[str],
+    force: bool = False,
+    option: str | None = None,
+    sidecar: bool = False,
+) -> Path:
+    """Check, before the long work, that ``path`` (and its sidecar) can be written.
+
+    Beyond :func:`check_writable` (new or ``force``, not a folder, folder exists) a
+    temporary file is made and removed in the folder, so that a read-only or
+    full file system, a missing permission or a name too long fails now, not after
+    the run. ``option`` (``"--out"``) starts the message, which names the path.
+    """
+    label = f"{option} " if option else ""
+    if "\0" in os.fspath(path):
+        raise HorolabError(f"{label}{os.fspath(path)!r}: a file name cannot hold a NUL byte")
+    p = Path(path)
+    try:
+        check_writable(p, force)
+        if sidecar:
+            check_writable(sidecar_path(p), force)
+    except HorolabError as exc:
+        raise HorolabError(f"{label}{exc}") from None
+    except OSError as exc:  # e.g. a name too long to look up
+        raise HorolabError(f"{label}{p}: cannot be written ({exc.strerror})") from None
+    parent = p.parent if str(p.parent) else Path(".")
+    for name in [p.name, sidecar_path(p).name] if sidecar else [p.name]:
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=parent)
+        except OSError as exc:
+            raise HorolabError(f"{label}{p}: cannot write in {parent} ({exc.strerror})") from None
+        os.close(fd)
+        os.unlink(tmp)
+    return p
+
+
+def check_output_dir(path: str | os.PathLike[str], option: str | None = None) -> Path:
+    """Check, before the long work, that folder ``path`` exists or can be made, and that
+    files can be written in it (the nearest existing folder above it is probed)."""
+    label = f"{option} " if option else ""
+    if "\0" in os.fspath(path):
+        raise HorolabError(f"{label}{os.fspath(path)!r}: a folder name cannot hold a NUL byte")
+    p = Path(path)
+    try:
+        if p.exists() and not p.is_dir():
+            raise HorolabError(f"{label}{p}: exists and is not a folder")
+        probe = p
+        while not probe.exists():
+            probe = probe.parent
+        if not probe.is_dir():
+            raise HorolabError(f"{label}{p}: {probe} is a file, so the folder cannot be made")
+        fd, tmp = tempfile.mkstemp(prefix=".horolab-probe.", suffix=".tmp", dir=probe)
+    except OSError as exc:
+        raise HorolabError(f"{label}{p}: cannot write there ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(tmp)
+    return p
+
+
 def _umask_mode() -> int:
     mask = os.umask(0)
     os.umask(mask)
@@ -161,7 +220,7 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """
     p = Path(path)
     if not p.is_file():
-        raise HorolabError(f"{p}: no such file")
+        raise HorolabError(f"{p}: no such file" if not p.exists() else f"{p}: not a file")
     if p.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
 
@@ -175,6 +234,10 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
             rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
     except UnicodeDecodeError:
         raise HorolabError(f"{p}: not a text table (CSV)") from None
+    except csv.Error as exc:  # a field beyond csv.field_size_limit(), a NUL byte, ...
+        raise HorolabError(f"{p}: not a readable CSV table ({exc})") from None
+    except OSError as exc:
+        raise HorolabError(f"{p}: cannot be read ({exc.strerror})") from None
     if not rows:
         raise HorolabError(f"{p}: the file is empty")
     header = [h.strip() for h in rows[0]]
@@ -192,6 +255,24 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
             raise HorolabError(f"{p}: a row has fewer than {len(names)} fields") from None
         out[name] = _parse_column(col)
     return out
+
+
+def numeric_column(
+    table: Mapping[str, np.ndarray], name: str, where: str | os.PathLike[str]
+) -> np.ndarray:
+    """Column ``name`` of a table from :func:`read_table` as float64, or a one-line error
+    naming the file, the column and the first value that is not a number."""
+    col = np.asarray(table[name])
+    if col.dtype == object or col.dtype.kind in "USb":
+        for i, v in enumerate(col):
+            if not isinstance(v, (int, float)) and not _is_number(str(v)):
+                raise HorolabError(
+                    f"{where}: column {name!r} must hold numbers (row {i + 1}: {v!r})"
+                )
+    try:
+        return col.astype(np.float64)
+    except (TypeError, ValueError):
+        raise HorolabError(f"{where}: column {name!r} must hold numbers") from None
 
 
 def _is_number(s: str) -> bool:

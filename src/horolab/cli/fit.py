@@ -113,13 +113,13 @@ def run(args: argparse.Namespace) -> int:
     from ..fit.api import check_periods
     from ..fit.format import format_fit
     from ..fit.params import free_parameters
-    from ..io import atomic_write_text, check_writable, to_json
+    from ..io import atomic_write_text, check_output, to_json
 
     _check_args(args)
     cfg = config_from_args(args)
     free_parameters(cfg, args.free or None)  # every key and range checked before the work
     if args.out:
-        check_writable(args.out, args.force)
+        check_output(args.out, args.force, "--out")
     if args.plot:
         from ..fit.plot import check_plot_dir
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import atomic_write_bytes, check_writable
+from ..io import atomic_write_bytes, check_output, check_output_dir
 from .api import FitResult
 from .statistics import overlapping_adev
 
@@ -22,19 +22,10 @@ PLOT_FILES = {
 
 def check_plot_dir(path: str | os.PathLike[str], force: bool) -> Path:
     """Fail before the fit, not after it, if the plots could not be written."""
-    from ..errors import HorolabError
-
-    d = Path(path)
-    if d.exists() and not d.is_dir():
-        raise HorolabError(f"--plot {d}: exists and is not a directory")
-    parent = d.parent if str(d.parent) else Path(".")
-    if not d.exists() and not parent.is_dir():
-        raise HorolabError(f"--plot {d}: folder {parent} does not exist")
+    d = check_output_dir(path, "--plot")
     if d.is_dir():
         for name in PLOT_FILES.values():
-            check_writable(d / name, force)
-        if not os.access(d, os.W_OK):
-            raise HorolabError(f"--plot {d}: the folder is not writable")
+            check_output(d / name, force, "--plot")
     return d
 
 
