@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import HorolabError
-from .common import add_clock_options, command_line, config_from_args
+from .common import add_clock_options, check_seed, command_line, config_from_args
 
 #: Suffixes read as recordings (through ``listen``'s robust method); anything else is a table.
 AUDIO_SUFFIXES = (".wav", ".flac", ".ogg", ".oga", ".aif", ".aiff", ".au", ".w64", ".caf", ".mp3")
@@ -74,6 +74,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _check_args(args: argparse.Namespace) -> None:
+    check_seed(args.seed)
     for name in ("twins", "steps", "walkers", "ticks_per_period"):
         v = getattr(args, name)
         if v < (2 if name != "ticks_per_period" else 1):
