@@ -9,6 +9,15 @@ from pathlib import Path
 from ..errors import HorolabError
 from ..figures import FIGURE_NAMES
 
+#: Seeds per figure of a paper-grade run: with 8 seeds the 95 % interval is t(7) = 2.36
+#: standard errors of the mean, within 20 % of the large-sample 1.96, and the standard
+#: error is a third of one run's spread; fewer seeds let the t penalty (4.3 at 3 seeds)
+#: decide borderline verdicts (see the README's reproduce summary).
+DEFAULT_SEEDS = 8
+#: Seeds per figure under --quick: the fewest that give a spread for every statistic.
+DEFAULT_SEEDS_QUICK = 3
+MAX_SEEDS = 1000
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -26,7 +35,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default="reproduce-out", metavar="DIR", help="output folder")
     p.add_argument("--quick", action="store_true", help="small, fast versions (seconds each)")
-    p.add_argument("--seed", type=int, default=2024, help="random seed (default 2024)")
+    p.add_argument("--seed", type=int, default=2024, help="root random seed (default 2024)")
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run each figure's simulations for N seeds and judge every claim on the spread "
+        f"over them (default {DEFAULT_SEEDS_QUICK} with --quick, {DEFAULT_SEEDS} otherwise)",
+    )
     p.add_argument(
         "--workers",
         type=int,
@@ -57,6 +74,11 @@ def run(args: argparse.Namespace) -> int:
                 f"--workers {args.workers} must be between 1 and {numba.config.NUMBA_NUM_THREADS}"
             )
         numba.set_num_threads(args.workers)
+    seeds = args.seeds
+    if seeds is None:
+        seeds = DEFAULT_SEEDS_QUICK if args.quick else DEFAULT_SEEDS
+    if not 1 <= seeds <= MAX_SEEDS:
+        raise HorolabError(f"--seeds {seeds} must be between 1 and {MAX_SEEDS}")
     recording = Path(args.recording) if args.recording else None
     if recording is not None and not recording.is_file():
         raise HorolabError(f"--recording {recording}: no such file")
@@ -66,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         recording=recording,
         cache=not args.no_cache,
+        seeds=seeds,
     )
     reproduce(
         args.figures, ctx, force=args.force, log=lambda msg: print(msg, file=sys.stderr, flush=True)

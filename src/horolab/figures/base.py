@@ -61,6 +61,8 @@ class Context:
     recording: Path | None = None
     progress: bool | None = None
     cache: bool = True
+    seeds: int = 1
+    replicate: int = 0
     simulations_run: int = 0
     simulations_cached: int = 0
     _measured: Any = field(default=None, repr=False)
@@ -74,8 +76,21 @@ class Context:
         return quick if self.quick else full
 
     def seed_for(self, config: dict[str, Any], replicate: int = 0) -> np.random.SeedSequence:
+        """The seed of ``config``: the same in every figure, different for every seed index.
+
+        Seed index 0 (``self.replicate``) keeps the key of a one-seed run, so its
+        simulations are shared with (and cached for) runs made without ``--seeds``.
+        """
         key = zlib.crc32(_canonical(config).encode())
-        return np.random.SeedSequence(self.seed, spawn_key=(key, replicate))
+        spawn = (key, replicate) if self.replicate == 0 else (key, replicate, self.replicate)
+        return np.random.SeedSequence(self.seed, spawn_key=spawn)
+
+    def seed_int(self, tag: int) -> int:
+        """An integer seed for seed index ``self.replicate`` of a non-clock run ``tag``."""
+        if self.replicate == 0:
+            return self.seed
+        ss = np.random.SeedSequence(self.seed, spawn_key=(tag, self.replicate))
+        return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
     def _key(self, config: dict[str, Any], periods: int, ss: np.random.SeedSequence) -> str:
         blob = json.dumps(

@@ -17,6 +17,8 @@ from .measured import measured_record
 NAME = "box-counting"
 LABEL = "fig_box"
 TITLE = "Four steps of the box counting"
+#: Only the measured clock: made once, whatever --seeds says.
+SEEDED = False
 CAPTION = (
     "Box counting of the total error E_T(t) of the measured clock: the curve in the unit "
     "square covered by 2^k × 2^k boxes for four k; occupied boxes (containing at least one "
@@ -52,6 +54,7 @@ def compute(ctx: Context) -> FigureOutput:
         "occupied": {int(k): int(m) for k, m in zip(bc.k, bc.n_occupied, strict=True)},
         "periods": int(meas.periods_s.size),
         "source": meas.source,
+        "measured_real": meas.real,
         "dimension_default_range": default.dimension,
         "k_default_range": [int(default.k_min), int(default.k_max)],
         "dimension_segments_cover": box_counting(t, e, cover="segments").dimension,

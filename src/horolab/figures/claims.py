@@ -1,36 +1,194 @@
-"""The paper's stated numbers and claims, each checked against our figures' JSON.
+"""The paper's stated numbers and claims, each judged on our figures' JSON by a fixed rule.
 
-A claim names the figure whose numbers decide it, quotes the paper, and evaluates
-to our value, its uncertainty where there is one, and a verdict: ``True``
-(reproduced), ``False`` (not reproduced) or ``None`` (cannot be judged from what
-was run). The verdicts follow fixed rules written here, never tuned to agree.
+A claim names the figure whose numbers decide it, quotes the paper, says what the
+verdict rests on (``basis``: the simulation, the measured clock, or the gas run) and
+holds one or more *parts*: a statistic computed from one seed's numbers and a
+decision rule (:mod:`.verdicts`). The verdict is ``True`` (reproduced), ``False``
+(not reproduced) or ``None`` (not judged, with the reason). Over several seeds every
+statistic is judged on its mean ± standard error over seeds; the fraction of seeds
+for which the rule holds at face value is given beside it.
+
+Claims about the *measured* clock are judged only on a real recording
+(``--recording``): without one the figures still show the LEGO model's synthetic
+recording, but the model is not compared with itself.
+
+The rules are written here once, never tuned to agree.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
+
+from .verdicts import (
+    Above,
+    Below,
+    Estimate,
+    Nearer,
+    NotJudged,
+    Stat,
+    Within,
+    combine,
+    estimate,
+    fisher_p,
+    shape_verdict,
+)
+
+Judge = Within | Nearer | Above | Below
+Numbers = dict[str, Any]
+
+#: Why a single run gives no honest standard error for statistics of correlated periods.
+CORRELATED = (
+    "successive periods are correlated over about Q/π periods, so one run's estimate "
+    "has no simple standard error"
+)
+NO_RECORDING = (
+    "no recording given (--recording): a claim about the measured clock is not judged on "
+    "the model's own synthetic recording"
+)
 
 
 @dataclass(frozen=True)
 class Verdict:
+    """A claim's verdict and what it rests on.
+
+    Attributes
+    ----------
+    value, uncertainty : str
+        The statistic(s) and their standard errors, as text.
+    reproduced : bool or None
+        ``True`` reproduced, ``False`` not reproduced, ``None`` not judged.
+    note : str
+        The rule in words, then the reason for a ``False`` or ``None``.
+    statistic, stderr : float or None
+        The first part's mean over seeds and its standard error (numbers).
+    seeds : int
+        Seeds the verdict rests on.
+    fraction : float or None
+        Fraction of seeds for which every part holds at face value.
+    reason : str
+        Why not reproduced or not judged (empty when reproduced).
+    rule : str
+        The fixed rule in words.
+    """
+
     value: str
     uncertainty: str
     reproduced: bool | None
     note: str = ""
+    statistic: float | None = None
+    stderr: float | None = None
+    seeds: int = 0
+    fraction: float | None = None
+    reason: str = ""
+    rule: str = ""
+
+
+@dataclass(frozen=True)
+class Part:
+    """One statistic of a claim and its decision rule."""
+
+    label: str
+    statistic: Callable[[Numbers], Stat | NotJudged]
+    judge: Judge
+    what: str
+    fmt: str = ".3g"
+    needs_seeds: str = ""
+    measured: bool = False
+
+    def rule(self) -> str:
+        return f"{self.what}: {self.judge.words()}"
 
 
 @dataclass(frozen=True)
 class Claim:
+    """A statement of the paper, the figure that decides it, and how it is judged."""
+
     figure: str
     statement: str
     paper_value: str
-    evaluate: Callable[[dict[str, Any]], Verdict]
+    basis: str
+    parts: tuple[Part, ...] = ()
+    why_not: str = ""
+    custom: Callable[[list[Numbers]], Verdict] | None = field(default=None, compare=False)
+
+    @property
+    def rule(self) -> str:
+        if self.custom is not None:
+            return self.custom([]).rule
+        return "; and ".join(p.rule() for p in self.parts)
+
+    def evaluate(self, numbers: Numbers | Sequence[Numbers]) -> Verdict:
+        """Judge the claim on one figure's numbers, or on the numbers of every seed."""
+        seeds = [numbers] if isinstance(numbers, dict) else list(numbers)
+        seeds = [s for s in seeds if isinstance(s, dict)] or [{}]
+        if self.custom is not None:
+            return self.custom(seeds)
+        real = all(bool(s.get("measured_real")) for s in seeds)
+        if self.basis == "measured clock" and not real:
+            return Verdict("n/a", "", None, _note(self.rule, NO_RECORDING), reason=NO_RECORDING,
+                           rule=self.rule, seeds=len(seeds))  # fmt: skip
+        parts = [p for p in self.parts if real or not p.measured]
+        results: list[tuple[Part, Estimate | NotJudged, bool | None]] = []
+        for p in parts:
+            est = estimate([p.statistic(s) for s in seeds], p.needs_seeds)
+            ok = None if isinstance(est, NotJudged) else p.judge(est.value, est.se, est.crit)
+            results.append((p, est, ok))
+        reproduced = combine([ok for _, _, ok in results])
+        value, unc, reasons = [], [], []
+        for p, est, ok in results:
+            if isinstance(est, NotJudged):
+                value.append(f"{p.label} n/a")
+                reasons.append(f"{p.label}: {est.reason}")
+                continue
+            value.append(f"{p.label} {est.value:{p.fmt}}")
+            unc.append(f"± {est.se:.2g}")
+            if ok is None:
+                reasons.append(
+                    f"{p.label} = {est.value:{p.fmt}} ± {est.crit * est.se:.2g} (95 %): too "
+                    f"uncertain to judge ({p.judge.words()})"
+                )
+            elif ok is False:
+                reasons.append(
+                    f"{p.label} = {est.value:{p.fmt}} ± {est.crit * est.se:.2g} (95 %) fails: "
+                    f"{p.judge.words()}"
+                )
+        first = next((e for _, e, _ in results if isinstance(e, Estimate)), None)
+        reason = "; ".join(reasons) if reproduced is not True else ""
+        if reproduced is False and self.why_not:
+            reason = f"{reason}. {self.why_not}"
+        return Verdict(
+            "; ".join(value) or "n/a",
+            "; ".join(unc),
+            reproduced,
+            _note(self.rule, reason),
+            statistic=first.value if first else None,
+            stderr=first.se if first else None,
+            seeds=max((e.seeds for _, e, _ in results if isinstance(e, Estimate)), default=0),
+            fraction=_fraction(parts, seeds),
+            reason=reason,
+            rule=self.rule,
+        )
 
 
-def _g(d: dict, *keys, default=None):
+def _note(rule: str, reason: str) -> str:
+    return f"{rule}. {reason}" if reason else rule
+
+
+def _fraction(parts: Sequence[Part], seeds: Sequence[Numbers]) -> float | None:
+    """Fraction of seeds for which every part holds at face value (no uncertainty)."""
+    holds = []
+    for s in seeds:
+        stats_ = [p.statistic(s) for p in parts]
+        if not stats_ or any(not isinstance(x, Stat) for x in stats_):
+            continue
+        holds.append(all(p.judge(x.value, 0.0, 1.0) for p, x in zip(parts, stats_, strict=True)))
+    return sum(holds) / len(holds) if holds else None
+
+
+def _g(d: Any, *keys: str, default: Any = None) -> Any:
     for k in keys:
         if not isinstance(d, dict) or k not in d or d[k] is None:
             return default
@@ -38,356 +196,578 @@ def _g(d: dict, *keys, default=None):
     return d
 
 
-def _fmt(x, spec=".3g") -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "n/a"
-    return f"{x:{spec}}"
+def _finite(*xs: Any) -> bool:
+    return all(isinstance(x, (int, float)) and math.isfinite(x) for x in xs)
 
 
-def _within_sigma(value, target, se, n_sigma=3.0) -> bool | None:
-    if value is None or se is None or not math.isfinite(value) or not math.isfinite(se):
-        return None
-    return abs(value - target) <= n_sigma * se
+# --- Fig. 1b ---------------------------------------------------------------------------
 
 
-def _slope_claim(q: str) -> Callable[[dict], Verdict]:
-    def ev(n: dict) -> Verdict:
-        s = _g(n, q, "slope_loglog")
-        se = _g(n, q, "slope_loglog_stderr")
-        return Verdict(
-            f"slope {_fmt(s)}",
-            f"± {_fmt(se, '.2g')}",
-            _within_sigma(s, 1.0, se),
-            "log–log slope of N against ΔS in region 2; linear means 1 (within 3σ)",
-        )
+def width_order(n: Numbers) -> Stat | NotJudged:
+    """The less certain of ln(w_1000/w_2000) and ln(w_2000/w_4000), w the relative width.
 
-    return ev
-
-
-def _ratio_claim(n: dict) -> Verdict:
-    r = _g(n, "N_ratio_Q4000_over_Q1000_at_equal_entropy")
-    ok = None if r is None else 4 / 1.5 <= r <= 4 * 1.5
-    return Verdict(
-        _fmt(r),
-        "",
-        ok,
-        "median N(4000)/N(1000) at equal ΔS in both region 2s; "
-        "reproduced if within a factor 1.5 of 4",
-    )
+    The relative width is the width of the minimum in ln M_F0 (width / torque at the
+    minimum): the torque at the minimum scales as 1/Q, so an absolute width would
+    shrink with Q whatever the shape of the curve.
+    """
+    w = [(_g(n, f"Q={q}", "relative_width"), _g(n, f"Q={q}", "relative_width_stderr"))
+         for q in ("1000", "2000", "4000")]  # fmt: skip
+    if not all(_finite(a, b) and a > 0 for a, b in w):
+        return NotJudged("relative widths of the minimum not computed")
+    steps = [
+        (math.log(w[i][0] / w[i + 1][0]), math.hypot(w[i][1] / w[i][0], w[i + 1][1] / w[i + 1][0]))
+        for i in (0, 1)
+    ]
+    v, se = min(steps, key=lambda s: s[0] - 1.96 * s[1])
+    return Stat(v, se)
 
 
-def _peak_claim(n: dict) -> Verdict:
-    r = _g(n, "peak_N_ratio_Q4000_over_Q1000")
-    return Verdict(
-        _fmt(r),
-        "",
-        None if r is None else r < 2.0,
-        "ratio of the highest N in region 2 (needs region 3 found for both)",
-    )
+# --- Fig. 5 and 6 ----------------------------------------------------------------------
+
+MIN_REGION2_POINTS = 5
 
 
-def _shift_claim(n: dict) -> Verdict:
-    a = _g(n, "Q=1000", "region1_end_J_per_K")
-    b = _g(n, "Q=4000", "region1_end_J_per_K")
-    c = _g(n, "Q=1000", "region3_start_J_per_K")
-    d = _g(n, "Q=4000", "region3_start_J_per_K")
-    parts, ok = [], []
-    if a and b:
-        parts.append(f"region 1 ends {_fmt(a)} vs {_fmt(b)} J/K")
-        ok.append(a > 1.05 * b)
-    if c and d:
-        parts.append(f"region 3 starts {_fmt(c)} vs {_fmt(d)} J/K")
-        ok.append(c > 1.05 * d)
-    return Verdict(
-        "; ".join(parts) or "n/a",
-        "",
-        all(ok) if ok else None,
-        "Q = 1000 vs Q = 4000; each boundary must lie at least 5 % higher (more than rounding "
-        "to the same grid interval)",
-    )
+def slope(curve: str) -> Callable[[Numbers], Stat | NotJudged]:
+    def stat(n: Numbers) -> Stat | NotJudged:
+        s, se = _g(n, curve, "slope_loglog"), _g(n, curve, "slope_loglog_stderr")
+        r2 = _g(n, curve, "region2_points", default=_g(n, curve, "running_points", default=0))
+        if r2 < MIN_REGION2_POINTS or not _finite(s, se):
+            return NotJudged(f"region 2 of {curve} has fewer than {MIN_REGION2_POINTS} points")
+        return Stat(s, se)
+
+    return stat
 
 
-def _escapement_claim(n: dict) -> Verdict:
-    r = _g(n, "N_ratio_chronometer_over_grasshopper_at_equal_entropy")
-    z = _g(n, "slope_difference_sigma")
-    ok = None if r is None or z is None else (0.8 <= r <= 1.25 and z <= 3)
-    return Verdict(
-        f"N ratio {_fmt(r)}, slopes differ by {_fmt(z, '.2g')}σ",
-        "",
-        ok,
-        "same relation: N ratio within 0.8–1.25 and slopes within 3σ",
-    )
-
-
-def _bool_claim(key: str, note: str = "") -> Callable[[dict], Verdict]:
-    def ev(n: dict) -> Verdict:
-        v = _g(n, key)
-        return Verdict("yes" if v else ("no" if v is not None else "n/a"), "", v, note)
-
-    return ev
-
-
-def _number_claim(
-    path: tuple,
-    target: float,
-    tol: float,
-    unit: str = "",
-    se_path: tuple | None = None,
-    note: str = "",
-) -> Callable[[dict], Verdict]:
-    def ev(n: dict) -> Verdict:
+def key_stat(*path: str, missing: str) -> Callable[[Numbers], Stat | NotJudged]:
+    def stat(n: Numbers) -> Stat | NotJudged:
         v = _g(n, *path)
-        se = _g(n, *se_path) if se_path else None
-        if v is None:
-            return Verdict("n/a", "", None, note)
-        ok = abs(v - target) <= tol
-        return Verdict(f"{_fmt(v, '.4g')}{unit}", f"± {_fmt(se, '.2g')}" if se else "", ok, note)
+        return Stat(float(v)) if _finite(v) else NotJudged(missing)
 
-    return ev
+    return stat
 
+
+def boundary_shift(n: Numbers) -> Stat | NotJudged:
+    """log10 of (start of region 3 at Q = 1000) / (start at Q = 4000)."""
+    a = _g(n, "Q=1000", "region3_start_J_per_K")
+    b = _g(n, "Q=4000", "region3_start_J_per_K")
+    if not (_finite(a, b) and a > 0 and b > 0):
+        return NotJudged("region 3 (saturation) was not found for both Q")
+    return Stat(math.log10(a / b))
+
+
+def slope_difference(n: Numbers) -> Stat | NotJudged:
+    g, c = _g(n, "grasshopper"), _g(n, "chronometer")
+    vals = [_g(x, k) for x in (g, c) for k in ("slope_loglog", "slope_loglog_stderr")]
+    if not _finite(*vals):
+        return NotJudged("a slope is missing")
+    return Stat(vals[2] - vals[0], math.hypot(vals[1], vals[3]))
+
+
+# --- Fig. 3b ---------------------------------------------------------------------------
+
+
+def width_ordering(group: str, keys: tuple[str, ...]) -> Callable[[Numbers], Stat | NotJudged]:
+    """The smallest ln(σ_a/σ_b) over neighbours, ordered so that > 0 is the claim."""
+
+    def stat(n: Numbers) -> Stat | NotJudged:
+        s = [_g(n, group, k, "std_period_s") for k in keys]
+        if not _finite(*s) or min(s) <= 0:
+            return NotJudged("a histogram width is missing")
+        return Stat(min(math.log(s[i] / s[i + 1]) for i in range(len(s) - 1)))
+
+    return stat
+
+
+# --- the gas ---------------------------------------------------------------------------
+
+
+def gas_collisions(seeds: list[Numbers]) -> Verdict:
+    c = [_g(n, "collisions") for n in seeds]
+    c = [x for x in c if _finite(x)]
+    reason = (
+        "the paper gives no run length, and horolab's run length (PAPER_STEPS) was chosen "
+        "to give about 3·10⁴ collisions, so the count cannot test the paper"
+    )
+    value = f"{sum(c) / len(c):.4g} collisions" if c else "n/a"
+    rule = "not testable: the count follows from the run length, which the paper does not give"
+    return Verdict(value, "", None, _note(rule, reason), seeds=len(c), reason=reason, rule=rule)
+
+
+def gas_shape(seeds: list[Numbers]) -> Verdict:
+    """Gaussian (Eq. MB) against the flux-weighted Maxwellian, pooled over seeds."""
+    rule = (
+        "KS p-values (bootstrap at the effective sample size) of the fitted Gaussian and of "
+        "the flux-weighted Maxwellian (Rayleigh), combined over seeds by Fisher's method; "
+        "reproduced if the Gaussian is not rejected at 5 % while the Rayleigh is (the test "
+        "can tell them apart); not reproduced if the Gaussian is rejected; not judged if "
+        "neither is"
+    )
+    pg = [_g(n, "fits", "gaussian", "ks_pvalue_eff") for n in seeds]
+    pr = [_g(n, "fits", "flux_maxwellian", "ks_pvalue_eff") for n in seeds]
+    ok = [(a, b) for a, b in zip(pg, pr, strict=True) if _finite(a, b)]
+    if not ok:
+        why = "no fitted wall-hit distribution"
+        return Verdict("n/a", "", None, _note(rule, why), reason=why, rule=rule)
+    p_g = fisher_p([a for a, _ in ok])
+    p_r = fisher_p([b for _, b in ok])
+    n_eff = sum(_g(n, "n_eff", default=0.0) for n in seeds)
+    verdict = shape_verdict(p_g, p_r)
+    reason = {
+        True: "",
+        False: "the Gaussian of Eq. MB is rejected by the wall hits",
+        None: f"neither shape is rejected: with n_eff ≈ {n_eff:.0f} hits in all the test has "
+        "no power to tell a Gaussian from a Rayleigh",
+    }[verdict]
+    held = [shape_verdict(a, b) is True for a, b in ok]
+    return Verdict(
+        f"Gaussian p = {p_g:.2g}, Rayleigh p = {p_r:.2g} (n_eff ≈ {n_eff:.0f})",
+        "",
+        verdict,
+        _note(rule, reason),
+        statistic=p_g,
+        seeds=len(ok),
+        fraction=sum(held) / len(held),
+        reason=reason,
+        rule=rule,
+    )
+
+
+# --- the measured clock and the LEGO model -----------------------------------------------
+
+
+def measured_stat(
+    value: str, se: str, offset: float = 0.0
+) -> Callable[[Numbers], Stat | NotJudged]:
+    def stat(n: Numbers) -> Stat | NotJudged:
+        v, s = _g(n, value), _g(n, se)
+        return Stat(v - offset, s) if _finite(v, s) else NotJudged(f"{value} not computed")
+
+    return stat
+
+
+def nested_stat(series: str, value: str, se: str) -> Callable[[Numbers], Stat | NotJudged]:
+    def stat(n: Numbers) -> Stat | NotJudged:
+        v, s = _g(n, series, value), _g(n, series, se)
+        return Stat(v, s) if _finite(v, s) else NotJudged(f"{value} not computed")
+
+    return stat
+
+
+def tails(which: str) -> Callable[[Numbers], Stat | NotJudged]:
+    def stat(n: Numbers) -> Stat | NotJudged:
+        k = _g(n, which, "excess_kurtosis")
+        se = _g(n, which, "excess_kurtosis_stderr_eff")
+        return Stat(k, se if _finite(se) else None) if _finite(k) else NotJudged("no periods")
+
+    return stat
+
+
+def dimension(
+    series: str, key: str = "converged_dimension"
+) -> Callable[[Numbers], Stat | NotJudged]:
+    def stat(n: Numbers) -> Stat | NotJudged:
+        d = _g(n, series, key)
+        se = _g(n, series, "converged_dimension_stderr")
+        return Stat(d, se if _finite(se) else None) if _finite(d) else NotJudged("no dimension")
+
+    return stat
+
+
+def dimension_growth(n: Numbers) -> Stat | NotJudged:
+    a = _g(n, "Maxwell–Boltzmann", "dimension_at_shortest_length")
+    b = _g(n, "Maxwell–Boltzmann", "converged_dimension")
+    return Stat(b - a) if _finite(a, b) else NotJudged("no dimension")
+
+
+def self_similarity_parts() -> tuple[Part, ...]:
+    def rough(key: str) -> Callable[[Numbers], Stat | NotJudged]:
+        def stat(n: Numbers) -> Stat | NotJudged:
+            d, se = _g(n, f"dimension_{key}"), _g(n, f"dimension_{key}_stderr")
+            return Stat(d - 1.0, se) if _finite(d, se) else NotJudged("no dimension")
+
+        return stat
+
+    def diff(n: Numbers) -> Stat | NotJudged:
+        v = [_g(n, k) for k in ("dimension_whole", "dimension_whole_stderr", "dimension_part",
+                                "dimension_part_stderr")]  # fmt: skip
+        return Stat(v[0] - v[2], math.hypot(v[1], v[3])) if _finite(*v) else NotJudged("no D")
+
+    return (
+        Part("D(whole) − 1", rough("whole"), Above(0.05), "the whole is rough (a line has D = 1)"),
+        Part("D(part) − 1", rough("part"), Above(0.05), "the magnified part is rough"),
+        Part("D(whole) − D(part)", diff, Within(0.0, 0.0, 0.15), "the part looks like the whole"),
+    )
+
+
+# --- the claims -------------------------------------------------------------------------
+
+WHY_SLOPE = (
+    "Linear-noise theory (phase diffusion of white torque noise) gives N ∝ A² ∝ ΔS only "
+    "while the amplitude is small: as A grows, the amplitude-dependent circular and "
+    "escapement errors turn the amplitude's slow fluctuations into period scatter, which "
+    "bends log N against log ΔS below slope 1 — the theory drawn on the figure shows the "
+    "same bend"
+)
+WHY_DIMENSION = (
+    "The box-counting D of a finite record depends on its length and on the estimator "
+    "(see the random-walk calibration in the figure's numbers); the model's E_T(t) is "
+    "closer to a random walk (D = 1.5) than the paper's D ≈ 1.2 implies, so with the "
+    "preset's assumed α_r and torque the MB model does not have the paper's memory"
+)
 
 CLAIMS: list[Claim] = [
     Claim(
         "period-vs-torque",
         "T(A) has a local minimum; lower Q gives a wider minimum",
         "qualitative",
-        _bool_claim("minimum_wider_for_lower_Q", "curvature of T against ln M_F0 at the minimum"),
+        "simulation",
+        (
+            Part(
+                "ln width ratio",
+                width_order,
+                Above(0.0),
+                "relative width of the minimum (in ln M_F0, from the curvature of T at the "
+                "minimum) at Q = 1000 over 2000 and 2000 over 4000; the less certain of the two",
+            ),
+        ),
     ),
     Claim(
         "accuracy-vs-entropy",
         "N is linear in ΔS in region 2 (Q = 4000)",
         "linear",
-        _slope_claim("Q=4000"),
+        "simulation",
+        (
+            Part(
+                "slope",
+                slope("Q=4000"),
+                Within(1.0, 1.0, 0.1),
+                "log–log slope of N against ΔS in region 2 (region 3 split off by a "
+                "bootstrapped sup-F breakpoint test)",
+            ),
+        ),
+        why_not=WHY_SLOPE,
     ),
     Claim(
         "accuracy-vs-entropy",
         "N is linear in ΔS in region 2 (Q = 1000)",
         "linear",
-        _slope_claim("Q=1000"),
+        "simulation",
+        (
+            Part(
+                "slope",
+                slope("Q=1000"),
+                Within(1.0, 1.0, 0.1),
+                "log–log slope of N against ΔS in region 2 (region 3 split off by a "
+                "bootstrapped sup-F breakpoint test)",
+            ),
+        ),
+        why_not=WHY_SLOPE,
     ),
     Claim(
         "accuracy-vs-entropy",
         "Q = 1000 has about 4× smaller accuracy than Q = 4000",
         "≈ 4",
-        _ratio_claim,
+        "simulation",
+        (
+            Part(
+                "N ratio",
+                key_stat(
+                    "N_ratio_Q4000_over_Q1000_at_equal_entropy",
+                    missing="the two region 2s do not overlap in ΔS",
+                ),
+                Within(4 / 1.5, 4 * 1.5, 1.5),
+                "median N(4000)/N(1000) at equal ΔS where both are in region 2, within a "
+                "factor 1.5 of 4",
+                needs_seeds=CORRELATED,
+            ),
+        ),
     ),
     Claim(
         "accuracy-vs-entropy",
         "peak accuracy before saturation is < 2× lower for Q = 1000",
-        "< 2",
-        _peak_claim,
+        "1 – 2",
+        "simulation",
+        (
+            Part(
+                "peak ratio",
+                key_stat(
+                    "peak_N_ratio_Q4000_over_Q1000",
+                    missing="region 3 (saturation) was not found for both Q, so there is no "
+                    "peak before saturation",
+                ),
+                Within(1.0, 2.0, 0.5),
+                "highest N of region 2, Q = 4000 over Q = 1000, between 1 and 2 (only where "
+                "region 3 is found for both)",
+                needs_seeds=CORRELATED,
+            ),
+        ),
     ),
     Claim(
         "accuracy-vs-entropy",
         "region boundaries move to larger ΔS for smaller Q",
         "qualitative",
-        _shift_claim,
+        "simulation",
+        (
+            Part(
+                "log10 shift",
+                boundary_shift,
+                Above(0.0),
+                "log10 of the start of region 3 (saturation) at Q = 1000 over that at "
+                "Q = 4000 (the end of region 1 moves as 1/Q by construction and is not used)",
+                needs_seeds="a breakpoint located on a grid has no within-run error",
+            ),
+        ),
     ),
     Claim(
         "escapements",
-        "the chronometer shows exactly the same linear N(ΔS)",
+        "the chronometer shows exactly the same linear N(ΔS): same N",
         "same",
-        _escapement_claim,
+        "simulation",
+        (
+            Part(
+                "N ratio",
+                key_stat(
+                    "N_ratio_chronometer_over_grasshopper_at_equal_entropy",
+                    missing="the two region 2s do not overlap in ΔS",
+                ),
+                Within(0.8, 1.25, 0.25),
+                "median N(chronometer)/N(grasshopper) at equal ΔS, within 0.8–1.25",
+                needs_seeds=CORRELATED,
+            ),
+        ),
+    ),
+    Claim(
+        "escapements",
+        "the chronometer shows exactly the same linear N(ΔS): same slope",
+        "same",
+        "simulation",
+        (
+            Part(
+                "slope difference",
+                slope_difference,
+                Within(0.0, 0.0, 0.1),
+                "chronometer minus grasshopper log–log slope in region 2, consistent with 0",
+            ),
+        ),
     ),
     Claim(
         "histogram-q-kt",
         "lower Q gives a wider period distribution",
         "qualitative",
-        _bool_claim("wider_for_lower_Q"),
+        "simulation",
+        (
+            Part(
+                "min ln σ ratio",
+                width_ordering("Q", ("750", "1500", "3000")),
+                Above(0.0),
+                "smallest ln(σ_T(Q)/σ_T(2Q)) over Q = 750, 1500, 3000",
+                needs_seeds=CORRELATED,
+            ),
+        ),
     ),
     Claim(
         "histogram-q-kt",
         "higher kT gives a wider period distribution",
         "qualitative",
-        _bool_claim("wider_for_higher_kT"),
+        "simulation",
+        (
+            Part(
+                "min ln σ ratio",
+                width_ordering("kT", ("1.8", "0.9", "0.45")),
+                Above(0.0),
+                "smallest ln(σ_T(2kT)/σ_T(kT)) over kT = 0.45, 0.9, 1.8",
+                needs_seeds=CORRELATED,
+            ),
+        ),
     ),
-]
-
-
-def _gas_collisions(n: dict) -> Verdict:
-    c = _g(n, "collisions")
-    m = _g(n, "other_seeds", "collisions_mean")
-    sd = _g(n, "other_seeds", "collisions_std")
-    ok = None if c is None else 2.4e4 <= (m or c) <= 3.6e4
-    return Verdict(
-        f"{c} (mean over seeds {_fmt(m, '.4g')})",
-        f"± {_fmt(sd, '.2g')}",
-        ok,
-        "reproduced if the mean is within 20 % of 3·10⁴",
-    )
-
-
-def _gas_shape(n: dict) -> Verdict:
-    p = _g(n, "fits", "gaussian", "ks_pvalue_eff")
-    best = _g(n, "best_fit")
-    return Verdict(
-        f"Gaussian KS p_eff = {_fmt(p, '.2g')}; best fit: {best}",
-        "",
-        None if p is None else p > 0.05,
-        "the paper's MB line is Gaussian-shaped; reproduced if KS does not reject it "
-        "at 5 % (p corrected for correlated hits). The flux-weighted Maxwellian "
-        "(Rayleigh) is the physically expected shape for wall hits",
-    )
-
-
-CLAIMS += [
-    Claim("gas-velocities", "about 3·10⁴ collisions in the run", "≈ 3·10⁴", _gas_collisions),
     Claim(
-        "gas-velocities", "wall-hit velocities are close to Maxwell–Boltzmann", "close", _gas_shape
+        "gas-velocities",
+        "about 3·10⁴ collisions in the run",
+        "≈ 3·10⁴",
+        "gas run",
+        custom=gas_collisions,
     ),
-]
-
-
-def _dimension_claim(series: str, target: float) -> Callable[[dict], Verdict]:
-    def ev(n: dict) -> Verdict:
-        d = _g(n, series, "converged_dimension")
-        se = _g(n, series, "converged_dimension_stderr")
-        ok = _within_sigma(d, target, max(se or 0.0, 0.02), n_sigma=2.0)
-        return Verdict(
-            _fmt(d, ".3f"),
-            f"± {_fmt(se, '.2g')}",
-            ok,
-            "converged box-counting D (points cover) of the simulated E_T(t); "
-            "reproduced if within 2× its window spread (at least 0.02)",
-        )
-
-    return ev
-
-
-def _hurst_claim(n: dict) -> Verdict:
-    vals = {k: _g(n, k, "hurst_dfa") for k in ("measured", "Maxwell–Boltzmann", "Gaussian")}
-    se = _g(n, "Maxwell–Boltzmann", "hurst_dfa_stderr")
-    h = vals["measured"]
-    ok = None if h is None else abs(h - 0.7) <= 0.1
-    text = ", ".join(f"{k} {_fmt(v, '.2f')}" for k, v in vals.items())
-    return Verdict(
-        text,
-        f"± {_fmt(se, '.2g')} (fit)",
-        ok,
-        "DFA on the period series; judged on the measured clock, within ±0.1",
-    )
-
-
-def _starts_at_one(n: dict) -> Verdict:
-    d = _g(n, "Maxwell–Boltzmann", "dimension_at_shortest_length")
-    c = _g(n, "Maxwell–Boltzmann", "converged_dimension")
-    ok = None if d is None or c is None else (abs(d - 1.0) <= 0.15 and d < c)
-    return Verdict(
-        f"{_fmt(d, '.2f')} at 4 periods, {_fmt(c, '.2f')} converged",
-        "",
-        ok,
-        "reproduced if D at the shortest record is within 0.15 of 1 and grows",
-    )
-
-
-def _below_brownian(n: dict) -> Verdict:
-    ds = [_g(n, k, "converged_dimension") for k in ("Maxwell–Boltzmann", "Gaussian", "measured")]
-    ses = [
-        _g(n, k, "converged_dimension_stderr") or 0
-        for k in ("Maxwell–Boltzmann", "Gaussian", "measured")
-    ]
-    ok = None if None in ds else all(d + 2 * s < 1.5 for d, s in zip(ds, ses, strict=True))
-    return Verdict(
-        ", ".join(_fmt(d, ".3f") for d in ds),
-        "",
-        ok,
-        "MB, Gaussian, measured; reproduced if all are below 1.5 by 2σ",
-    )
-
-
-def _sigma_lego(n: dict) -> Verdict:
-    s = _g(n, "std_period_s")
-    ok = None if s is None else 0.006 <= s <= 0.012
-    return Verdict(
-        f"{_fmt(s, '.3g')} s",
-        "",
-        ok,
-        "σ of the measured clock's periods (the LEGO model with assumed α_r and "
-        "torque when no recording is given); reproduced if within 0.006–0.012 s",
-    )
-
-
-def _mean_above(n: dict) -> Verdict:
-    m = _g(n, "mean_period_s")
-    return Verdict(
-        f"{_fmt(m, '.5f')} s",
-        "",
-        None if m is None else m > 1.8,
-        "mean measured period against the nominal 1.8 s",
-    )
-
-
-def _tails(which: str) -> Callable[[dict], Verdict]:
-    def ev(n: dict) -> Verdict:
-        k = _g(n, which, "excess_kurtosis")
-        p = _g(n, which, "kurtosis_p_value")
-        r3 = _g(n, which, "beyond_3sigma", "ratio")
-        return Verdict(
-            f"excess kurtosis {_fmt(k, '.2f')} (p = {_fmt(p, '.2g')}); >3σ "
-            f"{_fmt(r3, '.2f')}× Gaussian",
-            "",
-            _g(n, which, "more_values_on_the_sides"),
-            "reproduced if the excess kurtosis is positive at the 5 % level",
-        )
-
-    return ev
-
-
-def _self_similar(n: dict) -> Verdict:
-    z = _g(n, "dimension_difference_sigma")
-    return Verdict(
-        f"D whole {_fmt(_g(n, 'dimension_whole'), '.3f')}, part "
-        f"{_fmt(_g(n, 'dimension_part'), '.3f')} ({_fmt(z, '.2g')}σ apart)",
-        "",
-        None if z is None else z <= 3,
-        "reproduced if within 3σ",
-    )
-
-
-CLAIMS += [
-    Claim("recording", "LEGO clock: σ_T ≈ 0.009 s", "0.009 s", _sigma_lego),
+    Claim(
+        "gas-velocities",
+        "wall-hit velocities are close to Maxwell–Boltzmann",
+        "close",
+        "gas run",
+        custom=gas_shape,
+    ),
+    Claim(
+        "recording",
+        "LEGO clock: σ_T ≈ 0.009 s",
+        "0.009 s",
+        "measured clock",
+        (
+            Part(
+                "σ_T (s)",
+                measured_stat("std_period_s", "std_period_stderr_s"),
+                Within(0.0085, 0.0095, 0.0025),
+                "σ of the recording's periods (error corrected for correlated periods), "
+                "consistent with 0.009 s to the paper's one figure",
+            ),
+        ),
+    ),
     Claim(
         "recording",
         "LEGO clock: mean period slightly above the nominal 1.8 s",
         "> 1.8 s",
-        _mean_above,
+        "measured clock",
+        (
+            Part(
+                "mean − 1.8 s",
+                measured_stat("mean_period_s", "mean_period_stderr_s", offset=1.8),
+                Above(0.0),
+                "mean period of the recording minus 1.8 s (error corrected for correlated periods)",
+                fmt=".3g",
+            ),
+        ),
     ),
     Claim(
         "period-histogram",
         "measured periods: more values on the sides than the Gaussian",
         "heavier tails",
-        _tails("measured"),
+        "measured clock",
+        (
+            Part(
+                "excess kurtosis",
+                tails("measured"),
+                Above(0.0),
+                "excess kurtosis of the recording's periods (error corrected for correlated "
+                "periods)",
+            ),
+        ),
     ),
     Claim(
         "period-histogram",
         "Maxwell–Boltzmann simulation: more values on the sides too",
         "heavier tails",
-        _tails("simulated"),
+        "simulation",
+        (
+            Part(
+                "excess kurtosis",
+                tails("simulated"),
+                Above(0.0),
+                "excess kurtosis of the LEGO model's periods (MB noise)",
+                needs_seeds=CORRELATED,
+            ),
+        ),
     ),
     Claim(
         "self-similarity",
         "E_T(t) is self-similar: a magnified part looks like the whole",
         "qualitative",
-        _self_similar,
+        "measured clock",
+        self_similarity_parts(),
     ),
     Claim(
         "dimension-vs-length",
         "D starts from 1 and grows with the length of the record",
         "1 → plateau",
-        _starts_at_one,
+        "simulation",
+        (
+            Part(
+                "D(4 periods)",
+                dimension("Maxwell–Boltzmann", "dimension_at_shortest_length"),
+                Within(0.85, 1.15, 0.15),
+                "box-counting D of the MB model's E_T over 4 periods, within 0.15 of 1",
+                needs_seeds="window spread is not a standard error",
+            ),
+            Part(
+                "growth",
+                dimension_growth,
+                Above(0.0),
+                "converged D minus D over 4 periods",
+                needs_seeds="window spread is not a standard error",
+            ),
+        ),
     ),
     Claim(
         "dimension-vs-length",
         "Maxwell–Boltzmann noise: D converges to ≈ 1.2",
         "≈ 1.2",
-        _dimension_claim("Maxwell–Boltzmann", 1.2),
+        "simulation",
+        (
+            Part(
+                "D",
+                dimension("Maxwell–Boltzmann"),
+                Nearer(1.2, 1.27, 0.035),
+                "converged box-counting D (points cover) of the MB model, nearer the paper's "
+                "1.2 than its 1.27 for Gaussian noise",
+                fmt=".3f",
+                needs_seeds="window spread is not a standard error",
+            ),
+        ),
+        why_not=WHY_DIMENSION,
     ),
     Claim(
         "dimension-vs-length",
         "Gaussian noise: D converges to ≈ 1.27",
         "≈ 1.27",
-        _dimension_claim("Gaussian", 1.27),
+        "simulation",
+        (
+            Part(
+                "D",
+                dimension("Gaussian"),
+                Nearer(1.27, 1.2, 0.035),
+                "converged box-counting D (points cover) with white Gaussian noise, nearer "
+                "the paper's 1.27 than its 1.2 for Maxwell–Boltzmann noise",
+                fmt=".3f",
+                needs_seeds="window spread is not a standard error",
+            ),
+        ),
     ),
-    Claim("dimension-vs-length", "D is well below Brownian motion's 1.5", "< 1.5", _below_brownian),
-    Claim("dimension-vs-length", "Hurst exponent H ≈ 0.7 (persistent)", "0.7", _hurst_claim),
+    Claim(
+        "dimension-vs-length",
+        "D is well below Brownian motion's 1.5",
+        "< 1.5",
+        "simulation",
+        (
+            Part(
+                "D MB",
+                dimension("Maxwell–Boltzmann"),
+                Below(1.5),
+                "converged D of the MB model",
+                fmt=".3f",
+                needs_seeds="window spread is not a standard error",
+            ),
+            Part(
+                "D Gaussian",
+                dimension("Gaussian"),
+                Below(1.5),
+                "converged D with Gaussian noise",
+                fmt=".3f",
+                needs_seeds="window spread is not a standard error",
+            ),
+            Part(
+                "D measured",
+                dimension("measured"),
+                Below(1.5),
+                "converged D of the recording (window spread as its error; only with --recording)",
+                fmt=".3f",
+                measured=True,
+            ),
+        ),
+    ),
+    Claim(
+        "dimension-vs-length",
+        "Hurst exponent H ≈ 0.7 (persistent)",
+        "0.7",
+        "measured clock",
+        (
+            Part(
+                "H (DFA)",
+                nested_stat("measured", "hurst_dfa", "hurst_dfa_stderr"),
+                Within(0.65, 0.75, 0.1),
+                "DFA Hurst exponent of the recording's periods, consistent with 0.7",
+                fmt=".2f",
+            ),
+        ),
+    ),
 ]
+
+
+def claims_for(figure: str) -> list[Claim]:
+    """The claims decided by ``figure``."""
+    return [c for c in CLAIMS if c.figure == figure]

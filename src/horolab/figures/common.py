@@ -54,3 +54,29 @@ def loglog_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
     s2 = float(resid @ resid) / (n - 2)
     cov = s2 * np.linalg.inv(a.T @ a)
     return float(coef[0]), float(math.sqrt(cov[0, 0])), float(coef[1])
+
+
+def correlated_errors(periods_s) -> dict:
+    """Standard errors of a record's mean, σ and excess kurtosis, for correlated periods.
+
+    The iid formulas (σ/√n; σ·√((2 + κ)/(4n)); √(24/n)) are scaled by √τ, with τ the
+    integrated autocorrelation time (Sokal's automatic window) of the periods for the
+    mean and of the squared deviations for σ and the kurtosis: the record counts as
+    n/τ independent periods.
+    """
+    from ..gas.fit import integrated_time
+
+    p = np.asarray(periods_s, dtype=float)
+    n = p.size
+    d = p - p.mean()
+    sd = float(p.std(ddof=1))
+    kurt = float(np.mean(d**4) / np.mean(d**2) ** 2 - 3.0)
+    tau_p = max(float(integrated_time(p)), 1.0)
+    tau_d2 = max(float(integrated_time(d * d)), 1.0)
+    return {
+        "integrated_time_periods": tau_p,
+        "integrated_time_squared_deviations": tau_d2,
+        "mean_period_stderr_s": sd * math.sqrt(tau_p / n),
+        "std_period_stderr_s": sd * math.sqrt(max(2.0 + kurt, 0.0) * tau_d2 / (4.0 * n)),
+        "excess_kurtosis_stderr_eff": math.sqrt(24.0 * tau_d2 / n),
+    }

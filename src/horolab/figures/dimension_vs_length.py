@@ -126,5 +126,6 @@ def compute(ctx: Context) -> FigureOutput:
         "at the finest level fitted — see higuchi_dimension and 2 − H beside it"
     )
     numbers["measured_source"] = meas.source
+    numbers["measured_real"] = meas.real
     settings = {"periods": periods, "preset": "lego", "cover": "points", "method": "windows"}
     return FigureOutput(tidy(**series), numbers, fig, settings)

@@ -3,8 +3,8 @@
 The paper's gas (10 particles, d = 0.01, ε = 0.999, Δt = 0.01, N(0, 0.01²) kicks),
 with its wall-hit speed histogram against the three candidate shapes (NOTES §13):
 the Gaussian of Eq. MB, the flux-weighted 1-D Maxwellian (Rayleigh) and the
-half-Gaussian of |v|. The headline run uses the figure seed; a set of further seeds
-shows how often each candidate fits best and the spread of the collision count.
+half-Gaussian of |v|. One gas run per seed (``--seeds``): seed index 0 uses the root
+seed itself; the verdict on the shape pools the KS tests of every seed.
 """
 
 from __future__ import annotations
@@ -25,20 +25,18 @@ CAPTION = (
     "distances and p-values corrected for correlated hits), and the heating of the gas."
 )
 
+#: Spawn-key tag of the gas runs' seeds (seed indices above 0).
+GAS_TAG = 0x6A5
+
 
 def compute(ctx: Context) -> FigureOutput:
     params = GasParams()
-    seeds = ctx.pick(5, 20)
-    n_boot = ctx.pick(50, 200)
-    result = simulate_gas(params, seed=ctx.seed)
+    n_boot = ctx.pick(100, 400)
+    seed = ctx.seed_int(GAS_TAG)
+    result = simulate_gas(params, seed=seed)
     u = result.escapement_speeds()
-    report = fit_wall_hits(u, seed=ctx.seed, n_boot=n_boot)
+    report = fit_wall_hits(u, seed=seed, n_boot=n_boot)
     fig = gas_figure(result, report)
-    collisions, best = [], []
-    for s in range(seeds):
-        r = simulate_gas(params, seed=ctx.seed + 1 + s)
-        collisions.append(r.collisions)
-        best.append(fit_wall_hits(r.escapement_speeds(), seed=s, n_boot=0).best_fit)
     counts, edges = np.histogram(
         u, bins=int(np.clip(round(2 * u.size ** (1 / 3)), 10, 80)), density=True
     )
@@ -66,12 +64,7 @@ def compute(ctx: Context) -> FigureOutput:
             for name, f in report.fits.items()
         },
         "n_eff": report.n_eff,
-        "other_seeds": {
-            "seeds": seeds,
-            "collisions_mean": float(np.mean(collisions)),
-            "collisions_std": float(np.std(collisions, ddof=1)) if seeds > 1 else None,
-            "best_fit_counts": {k: best.count(k) for k in sorted(set(best))},
-        },
+        "seed": seed,
     }
     settings = {
         "params": params.to_dict() if hasattr(params, "to_dict") else str(params),

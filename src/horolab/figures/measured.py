@@ -22,6 +22,7 @@ class MeasuredRecord:
     listen: object | None = None
     wav_path: str | None = None
     truth_periods_s: np.ndarray | None = None
+    real: bool = False
 
 
 def measured_record(ctx) -> MeasuredRecord:

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..analysis import period_histogram, period_statistics, tail_excess
 from .base import Context, FigureOutput, clock_with, tidy
-from .common import lego_config, new_figure
+from .common import correlated_errors, lego_config, new_figure
 from .measured import measured_record
 
 NAME = "period-histogram"
@@ -48,6 +48,7 @@ def describe(p: np.ndarray) -> dict:
             "ratio": t.ratio,
             "p_value": t.p_value,
         }
+    out.update(correlated_errors(p))
     out["more_values_on_the_sides"] = bool(st.excess_kurtosis > 0 and te.kurtosis_p_value < 0.05)
     return out
 
@@ -83,6 +84,7 @@ def compute(ctx: Context) -> FigureOutput:
         "measured": describe(meas.periods_s),
         "simulated": describe(ps),
         "measured_source": meas.source,
+        "measured_real": meas.real,
     }
     for ax, key in zip(axes[0], ("measured", "simulated"), strict=True):
         d = numbers[key]

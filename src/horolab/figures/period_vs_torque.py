@@ -26,6 +26,8 @@ CAPTION = (
     "the amplitude. Noiseless; the minimum of T is marked for each Q."
 )
 Q_VALUES = (1000.0, 2000.0, 4000.0)
+#: Noiseless: one run is every seed's run.
+SEEDED = False
 
 
 def _clock(torque: float, q: float, relax: float):
@@ -87,13 +89,15 @@ def _minimum(ctx: Context, q: float, torques, periods, relax: float, iterations:
     samples.append((math.log(t_min), p_min))
     xs, ys = np.array(samples).T
     ok = np.isfinite(ys)
-    # curvature κ = d²T/d(ln M)² from a parabola through every evaluation of the search
-    kappa = (
-        float(2 * np.polyfit(xs[ok] - math.log(t_min), ys[ok], 2)[0])
-        if ok.sum() >= 3
-        else (math.nan)
-    )
-    return t_min, p_min, a_min, (math.exp(lo_), math.exp(hi_)), kappa
+    # curvature κ = d²T/d(ln M)² from a parabola through every evaluation of the search;
+    # its standard error from the misfit of the parabola (higher-order terms)
+    kappa, kappa_se = math.nan, math.nan
+    if ok.sum() >= 5:
+        coef, cov = np.polyfit(xs[ok] - math.log(t_min), ys[ok], 2, cov=True)
+        kappa, kappa_se = float(2 * coef[0]), float(2 * math.sqrt(max(cov[0, 0], 0.0)))
+    elif ok.sum() >= 3:
+        kappa = float(2 * np.polyfit(xs[ok] - math.log(t_min), ys[ok], 2)[0])
+    return t_min, p_min, a_min, (math.exp(lo_), math.exp(hi_)), kappa, kappa_se
 
 
 def compute(ctx: Context) -> FigureOutput:
@@ -108,7 +112,9 @@ def compute(ctx: Context) -> FigureOutput:
     inset = ax.inset_axes([0.1, 0.5, 0.36, 0.36])
     for q in Q_VALUES:
         pa = _period(ctx, torques, q, relax)
-        t_min, p_min, a_min, bracket, kappa = _minimum(ctx, q, torques, pa[:, 0], relax, iterations)
+        t_min, p_min, a_min, bracket, kappa, kappa_se = _minimum(
+            ctx, q, torques, pa[:, 0], relax, iterations
+        )
         a_pred = math.sqrt(alpha_r**2 + 16.0 / (q * alpha_r) ** 2)
         inertia_w2 = pend.inertia * pend.omega0**2
         t_pred = math.pi * inertia_w2 * a_pred**2 / (4 * q * alpha_r)
@@ -116,6 +122,7 @@ def compute(ctx: Context) -> FigureOutput:
         # width of the minimum: the torque range over which T stays within δ = 1e-6·T_min
         # of T_min, from the curvature κ of T against ln M_F0 at the minimum
         rel_width = 2 * math.sqrt(2 * 1e-6 * p_min / kappa) if kappa > 0 else math.nan
+        rel_width_se = 0.5 * rel_width * kappa_se / kappa if kappa > 0 else math.nan
         numbers[f"Q={q:g}"] = {
             "torque_at_min_Nm": t_min,
             "torque_at_min_Ncm": t_min / NCM,
@@ -126,8 +133,10 @@ def compute(ctx: Context) -> FigureOutput:
             "predicted_amplitude_at_min_rad": a_pred,
             "threshold_torque_Nm": threshold,
             "curvature_d2T_dlnM2_s": kappa,
+            "curvature_stderr_s": kappa_se,
             "width_Nm": t_min * rel_width,
             "relative_width": rel_width,
+            "relative_width_stderr": rel_width_se,
         }
         series[f"Q={q:g}"] = {"torque_Nm": torques, "period_s": pa[:, 0], "amplitude_rad": pa[:, 1]}
         (line,) = ax.semilogx(torques / NCM, pa[:, 0], "o-", ms=3, label=f"Q = {q:g}")
@@ -141,11 +150,12 @@ def compute(ctx: Context) -> FigureOutput:
     inset.set_ylabel("amplitude (rad)", fontsize=7)
     inset.tick_params(labelsize=7)
     ax.grid(alpha=0.3)
-    widths = [numbers[f"Q={q:g}"]["width_Nm"] for q in Q_VALUES]
-    numbers["minimum_wider_for_lower_Q"] = bool(np.all(np.diff(widths) < 0))
+    widths = [numbers[f"Q={q:g}"]["relative_width"] for q in Q_VALUES]
+    numbers["relative_width_decreases_with_Q"] = bool(np.all(np.diff(widths) < 0))
     numbers["width_note"] = (
-        "width_Nm: torque range where T is within 1e-6 T_min of T_min "
-        "(absolute, as on a linear torque axis); relative_width = width/M_min"
+        "relative_width: the range of ln M_F0 where T is within 1e-6 T_min of T_min, i.e. "
+        "width/M_min; the torque at the minimum scales as 1/Q, so the absolute width_Nm "
+        "shrinks with Q whatever the shape of the curve and is not compared"
     )
     settings = {
         "Q": list(Q_VALUES),

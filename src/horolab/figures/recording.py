@@ -19,12 +19,14 @@ import numpy as np
 from ..audio import SynthSettings, listen, plan, write_wav
 from ..audio.synth import iter_render
 from .base import Context, FigureOutput, clock_with, tidy
-from .common import lego_config, new_figure
+from .common import correlated_errors, lego_config, new_figure
 from .measured import MeasuredRecord
 
 NAME = "recording"
 LABEL = "fig_2"
 TITLE = "A tick recording and the periods it gives"
+#: Only the measured clock: made once, whatever --seeds says.
+SEEDED = False
 CAPTION = (
     "a) A fragment of the recording with the peaks found by the paper's fixed threshold "
     "(dashed) on both pallets' ticks; b) the periods between same-side peaks, outliers beyond "
@@ -72,6 +74,7 @@ def measured(ctx: Context) -> MeasuredRecord:
         listen=res,
         wav_path=str(path),
         truth_periods_s=truth,
+        real=ctx.recording is not None,
     )
     ctx._measured = rec
     return rec
@@ -123,11 +126,13 @@ def compute(ctx: Context) -> FigureOutput:
     s = res.summary
     numbers = {
         "source": rec.source,
+        "measured_real": rec.real,
         "threshold": res.threshold,
         "periods_kept": int(p.size),
         "periods_rejected": int(s.to_dict().get("beats_rejected", 0)),
         "mean_period_s": float(p.mean()),
         "std_period_s": float(p.std(ddof=1)),
+        **correlated_errors(p),
         "mean_above_nominal": bool(p.mean() > NOMINAL_PERIOD_S),
         "rate_s_per_day": s.rate_s_per_day,
         "beat_error_ms": s.to_dict().get("beat_error_ms"),

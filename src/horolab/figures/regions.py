@@ -3,8 +3,10 @@
 * region 1: the escapement does not advance (no steady state above α_r, no ticks);
 * region 2 and 3: among the running clocks, log N against log ΔS is fitted by one
   line and by two lines with a breakpoint (every split with at least three points a
-  side); if the two-line fit is better at the 1 % level (F test), region 3 starts at
-  the breakpoint. The slope of region 2 is the fitted log–log slope (1 = linear).
+  side); if the two-line fit is better at the 1 % level, region 3 starts at the
+  breakpoint. Because the breakpoint is the best of many, its significance is the
+  sup-F test with a residual-bootstrap null (:func:`breakpoint_test`), not a plain F
+  test. The slope of region 2 is the fitted log–log slope (1 = linear).
 """
 
 from __future__ import annotations
@@ -13,7 +15,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 from ..analysis import accuracy
 from .common import loglog_fit
@@ -64,6 +65,56 @@ def curve(torques: np.ndarray, runs) -> Curve:
     )
 
 
+#: Bootstrap draws of the breakpoint test (fixed seed: the test is a function of the data).
+BOOTSTRAP = 1999
+
+
+def _sse_line(x: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Residual sum of squares of a straight-line fit, for each row of ``ys``."""
+    xc = x - x.mean()
+    yc = ys - ys.mean(axis=-1, keepdims=True)
+    sxx = float(xc @ xc)
+    sxy = yc @ xc
+    return np.sum(yc * yc, axis=-1) - sxy * sxy / sxx
+
+
+def sup_f(x: np.ndarray, ys: np.ndarray, min_side: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """The largest F statistic of a two-line fit over every split, per row of ``ys``.
+
+    ``F = ((SSE1 − SSE2)/2) / (SSE2/(n − 4))``; splits keep ``min_side`` points a side.
+    Returns the sup-F values and the split index where each is reached.
+    """
+    ys = np.atleast_2d(ys)
+    n = x.size
+    sse1 = _sse_line(x, ys)
+    splits = range(min_side, n - min_side + 1)
+    sse2 = np.stack([_sse_line(x[:j], ys[:, :j]) + _sse_line(x[j:], ys[:, j:]) for j in splits])
+    best = np.argmin(sse2, axis=0)
+    s2 = np.maximum(sse2[best, np.arange(ys.shape[0])], 1e-300)
+    f = ((sse1 - s2) / 2) / (s2 / (n - 4))
+    return f, best + min_side
+
+
+def breakpoint_test(x: np.ndarray, y: np.ndarray, min_side: int = 3, seed: int = 0) -> dict:
+    """Is a broken line better than one line? The sup-F test with a bootstrap null.
+
+    Picking the best of many breakpoints and then applying a plain F test rejects a
+    straight line far too often. Here the null distribution of sup-F is drawn by a
+    residual bootstrap of the one-line fit (residuals resampled with replacement), so
+    the p-value accounts for the search over breakpoints.
+    """
+    f, j = sup_f(x, y[None, :], min_side)
+    a = np.vstack([x, np.ones_like(x)]).T
+    coef = np.linalg.lstsq(a, y, rcond=None)[0]
+    fit = a @ coef
+    resid = y - fit
+    rng = np.random.default_rng(seed)
+    draws = fit + rng.choice(resid, size=(BOOTSTRAP, x.size), replace=True)
+    f_null, _ = sup_f(x, draws, min_side)
+    p = (1 + int(np.sum(f_null >= f[0]))) / (BOOTSTRAP + 1)
+    return {"sup_f": float(f[0]), "split": int(j[0]), "p_value": float(p)}
+
+
 def regions(c: Curve, min_side: int = 3, alpha: float = 0.01) -> dict:
     """Region boundaries (in ΔS, J/K) and the slopes of regions 2 and 3."""
     idx = np.flatnonzero(c.counting & np.isfinite(c.accuracy_N) & (c.accuracy_N > 0))
@@ -89,29 +140,14 @@ def regions(c: Curve, min_side: int = 3, alpha: float = 0.01) -> dict:
             slope_loglog_stderr=se,
             region3_start_J_per_K=None,
             region3_slope_loglog=None,
-            f_test_p=None,
+            breakpoint_p_value=None,
+            region2_points=int(idx.size),
         )
         return out
     x = np.log10(c.entropy_J_per_K[idx])
     y = np.log10(c.accuracy_N[idx])
-    n = x.size
-
-    def sse(xs, ys):
-        a = np.vstack([xs, np.ones_like(xs)]).T
-        coef = np.linalg.lstsq(a, ys, rcond=None)[0]
-        r = ys - a @ coef
-        return float(r @ r)
-
-    sse1 = sse(x, y)
-    best = (math.inf, None)
-    for j in range(min_side, n - min_side + 1):
-        s2 = sse(x[:j], y[:j]) + sse(x[j:], y[j:])
-        if s2 < best[0]:
-            best = (s2, j)
-    sse2, j = best
-    dof = n - 4
-    f_stat = ((sse1 - sse2) / 2) / (sse2 / dof) if dof > 0 and sse2 > 0 else math.inf
-    p = float(stats.f.sf(f_stat, 2, dof)) if dof > 0 else 0.0
+    test = breakpoint_test(x, y, min_side=min_side)
+    j, p = test["split"], test["p_value"]
     two = p < alpha
     r2 = idx[:j] if two else idx
     slope, se, _ = loglog_fit(c.entropy_J_per_K[r2], c.accuracy_N[r2])
@@ -119,7 +155,10 @@ def regions(c: Curve, min_side: int = 3, alpha: float = 0.01) -> dict:
         region2=[float(c.entropy_J_per_K[r2].min()), float(c.entropy_J_per_K[r2].max())],
         slope_loglog=slope,
         slope_loglog_stderr=se,
-        f_test_p=p,
+        breakpoint_sup_f=test["sup_f"],
+        breakpoint_p_value=p,
+        breakpoint_test=f"sup-F over splits, residual bootstrap ({BOOTSTRAP} draws)",
+        region2_points=int(r2.size),
         region3_start_J_per_K=(
             float(math.sqrt(c.entropy_J_per_K[idx[j - 1]] * c.entropy_J_per_K[idx[j]]))
             if two

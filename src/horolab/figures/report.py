@@ -10,7 +10,7 @@ from typing import Any
 
 from .. import __version__
 from ..errors import HorolabError
-from ..io import atomic_write_text
+from ..io import atomic_write_text, write_json
 from . import FIGURE_NAMES
 from .claims import CLAIMS
 from .run import MANIFEST
@@ -28,36 +28,74 @@ def _load(out_dir: Path) -> dict[str, dict[str, Any]]:
 
 
 def claims_table(figures: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """Every claim judged on the figures' numbers (of every seed, where several were run)."""
     rows = []
     for c in CLAIMS:
         fig = figures.get(c.figure)
+        row: dict[str, Any] = {
+            "figure": c.figure,
+            "statement": c.statement,
+            "paper_value": c.paper_value,
+            "basis": c.basis,
+        }
         if fig is None:
+            reason = "figure not made"
             rows.append(
                 {
-                    "figure": c.figure,
-                    "statement": c.statement,
-                    "paper": c.paper_value,
-                    "ours": "figure not made",
-                    "uncertainty": "",
+                    **row,
+                    "value": None,
+                    "uncertainty": None,
+                    "value_text": reason,
+                    "uncertainty_text": "",
                     "reproduced": None,
-                    "note": "",
-                }
+                    "rule": c.rule,
+                    "reason": reason,
+                    "note": reason,
+                    "seeds": 0,
+                    "fraction_of_seeds": None,
+                    "quick": None,
+                }  # fmt: skip
             )
             continue
-        v = c.evaluate(fig.get("numbers", {}))
+        v = c.evaluate(fig.get("numbers_by_seed") or fig.get("numbers", {}))
         rows.append(
             {
-                "figure": c.figure,
-                "statement": c.statement,
-                "paper": c.paper_value,
-                "ours": v.value,
-                "uncertainty": v.uncertainty,
+                **row,
+                "value": v.statistic,
+                "uncertainty": v.stderr,
+                "value_text": v.value,
+                "uncertainty_text": v.uncertainty,
                 "reproduced": v.reproduced,
+                "rule": v.rule,
+                "reason": v.reason,
                 "note": v.note,
+                "seeds": v.seeds,
+                "fraction_of_seeds": v.fraction,
                 "quick": fig.get("quick"),
             }
         )
     return rows
+
+
+def verdict_table(out_dir: Path) -> dict[str, Any]:
+    """The machine-readable verdicts (``report.json``)."""
+    figures = _load(out_dir)
+    rows = claims_table(figures)
+    keys = ("figure", "statement", "paper_value", "value", "uncertainty", "reproduced",
+            "rule", "basis", "seeds", "value_text", "uncertainty_text", "reason",
+            "fraction_of_seeds", "quick")  # fmt: skip
+    return {
+        "horolab_version": __version__,
+        "root_seeds": sorted(
+            {f.get("seed") for f in figures.values() if f.get("seed") is not None}
+        ),
+        "claims": [{k: r[k] for k in keys} for r in rows],
+        "summary": {
+            "reproduced": sum(r["reproduced"] is True for r in rows),
+            "not_reproduced": sum(r["reproduced"] is False for r in rows),
+            "not_judged": sum(r["reproduced"] is None for r in rows),
+        },
+    }
 
 
 def render(out_dir: Path) -> str:
@@ -84,7 +122,8 @@ def render(out_dir: Path) -> str:
     parts.append(
         "<h2>The paper's numbers beside ours</h2><table><tr><th>figure</th>"
         "<th>the paper says</th><th>paper</th><th>ours</th><th>±</th>"
-        "<th>reproduced?</th><th>how judged</th></tr>"
+        "<th>reproduced?</th><th>seeds (fraction holding)</th><th>basis</th>"
+        "<th>rule</th><th>why not</th></tr>"
     )
     for r in rows:
         cls, word = {True: ("yes", "yes"), False: ("no", "no — disagrees")}.get(
@@ -92,8 +131,9 @@ def render(out_dir: Path) -> str:
         )
         parts.append(
             f"<tr class='{cls}'><td>{e(r['figure'])}</td><td>{e(r['statement'])}</td>"
-            f"<td>{e(r['paper'])}</td><td>{e(r['ours'])}</td><td>{e(r['uncertainty'])}</td>"
-            f"<td>{word}</td><td>{e(r['note'])}</td></tr>"
+            f"<td>{e(r['paper_value'])}</td><td>{e(r['value_text'])}</td>"
+            f"<td>{e(r['uncertainty_text'])}</td><td>{word}</td><td>{_seeds_cell(r)}</td>"
+            f"<td>{e(r['basis'])}</td><td>{e(r['rule'])}</td><td>{e(r['reason'])}</td></tr>"
         )
     parts.append("</table>")
     for name in FIGURE_NAMES:
@@ -115,8 +155,14 @@ def render(out_dir: Path) -> str:
     return "\n".join(parts)
 
 
+def _seeds_cell(r: dict[str, Any]) -> str:
+    f = r.get("fraction_of_seeds")
+    return f"{r['seeds']}" + (f" ({f:.0%})" if f is not None else "")
+
+
 def write_report(out_dir: Path, force: bool = False) -> Path:
-    """Write ``out_dir/report.html``; returns its path."""
+    """Write ``out_dir/report.html`` and ``out_dir/report.json``; returns the HTML's path."""
     path = out_dir / "report.html"
     atomic_write_text(path, render(out_dir), force=True)
+    write_json(out_dir / "report.json", verdict_table(out_dir), force=True)
     return path

@@ -11,7 +11,7 @@ from .. import __version__
 from ..errors import HorolabError
 from ..io import write_json
 from . import available, figure_module
-from .base import Context, write_outputs
+from .base import Context, FigureOutput, write_outputs
 
 MANIFEST = ".horolab-reproduce.json"
 
@@ -27,6 +27,34 @@ def prepare_out_dir(out_dir: Path, force: bool) -> None:
                 "pass --force to write into it"
             )
     out_dir.mkdir(parents=True, exist_ok=True)
+
+
+def compute_seeds(module, ctx: Context) -> list[FigureOutput]:
+    """The figure's outputs for seed indices 0 … ``ctx.seeds − 1``.
+
+    A figure without randomness of its own (``SEEDED = False``: noiseless, or only the
+    measured clock) is made once. A module with ``combine(outputs)`` draws its figure
+    from every seed (say, error bars from the spread over seeds); otherwise the figure
+    of seed index 0 is kept.
+    """
+    import matplotlib.pyplot as plt
+
+    n = ctx.seeds if getattr(module, "SEEDED", True) else 1
+    outputs = []
+    try:
+        for i in range(n):
+            ctx.replicate = i
+            outputs.append(module.compute(ctx))
+    finally:
+        ctx.replicate = 0
+    for o in outputs[1:]:
+        plt.close(o.figure)
+    if n > 1 and hasattr(module, "combine"):
+        combined = module.combine(outputs)
+        if combined is not outputs[0]:
+            plt.close(outputs[0].figure)
+        outputs[0] = combined
+    return outputs
 
 
 def reproduce(names: list[str], ctx: Context, force: bool = False, log=print) -> dict[str, Any]:
@@ -45,7 +73,8 @@ def reproduce(names: list[str], ctx: Context, force: bool = False, log=print) ->
         module = figure_module(name)
         t0 = time.perf_counter()
         run0, cached0 = ctx.simulations_run, ctx.simulations_cached
-        output = module.compute(ctx)
+        outputs = compute_seeds(module, ctx)
+        output = outputs[0]
         seconds = time.perf_counter() - t0
         meta = {
             "label": module.LABEL,
@@ -53,12 +82,16 @@ def reproduce(names: list[str], ctx: Context, force: bool = False, log=print) ->
             "caption": module.CAPTION,
             "quick": ctx.quick,
             "seed": ctx.seed,
+            "seeds": len(outputs),
             "horolab_version": __version__,
             "seconds": round(seconds, 2),
             "simulations_run": ctx.simulations_run - run0,
             "simulations_cached": ctx.simulations_cached - cached0,
         }
+        if len(outputs) > 1:
+            meta["numbers_by_seed"] = [o.numbers for o in outputs]
         files = write_outputs(name, ctx.out_dir, output, meta)
+        meta.pop("numbers_by_seed", None)
         manifest["figures"][name] = {**meta, "files": {k: Path(v).name for k, v in files.items()}}
         write_json(manifest_path, manifest, force=True)
         log(

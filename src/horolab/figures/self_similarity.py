@@ -17,6 +17,8 @@ from .measured import measured_record
 NAME = "self-similarity"
 LABEL = "fig_7"
 TITLE = "Self-similarity of the total error"
+#: Only the measured clock: made once, whatever --seeds says.
+SEEDED = False
 CAPTION = (
     "The total error E_T(t) of the measured clock; inset: one eighth of the record magnified "
     "to the full size. Box-counting dimensions of both are given."
@@ -61,6 +63,7 @@ def compute(ctx: Context) -> FigureOutput:
         "part_start_s": float(ts[0]),
         "periods": int(meas.periods_s.size),
         "source": meas.source,
+        "measured_real": meas.real,
     }
     series = tidy(whole={"time_s": t, "error_s": e}, part={"time_s": ts, "error_s": es})
     return FigureOutput(series, numbers, fig, {"cover": "segments", "part_fraction": w / n})

@@ -16,6 +16,8 @@ from .measured import measured_record
 NAME = "total-error"
 LABEL = "fig_4"
 TITLE = "Total error: measured and simulated"
+#: No claim rests on it: made once, whatever --seeds says.
+SEEDED = False
 CAPTION = (
     "The total error E_T(t) against a perfect clock with the record's mean period: left, the "
     "measured clock; right, the LEGO-clock model with Maxwell–Boltzmann noise."
@@ -27,7 +29,7 @@ def compute(ctx: Context) -> FigureOutput:
     periods = ctx.pick(300, 5000)
     sim = ctx.run_one(clock_with(lego_config()), periods)
     fig, axes = new_figure(ncols=2, width=11, height=4.4)
-    numbers, series = {"measured_source": meas.source}, {}
+    numbers, series = {"measured_source": meas.source, "measured_real": meas.real}, {}
     records = {
         "measured": (meas.periods_s, meas.start_s),
         "simulated": (np.asarray(sim.periods["period_s"]), np.asarray(sim.periods["start_s"])),
