@@ -34,8 +34,14 @@ def base():
     return steady(GasParams())
 
 
-def test_paper_parameters_make_about_3e4_collisions():
-    """The paper: 'approximately 3*10^4 collisions'. 100 seeds gave 30,150 +/- 1,850 (sd)."""
+def test_paper_steps_still_give_the_calibrated_collision_count():
+    """A regression of PAPER_STEPS, not a test of the paper.
+
+    The paper gives no run length; PAPER_STEPS was chosen so that a run makes about
+    3*10^4 collisions (100 seeds gave 30,150 +/- 1,850 sd). This checks that the gas
+    kernel still makes that many in that many steps (a changed collision rule would
+    fail it); the report does not judge the paper's count for the same reason.
+    """
     counts = np.array([simulate_gas(GasParams(), s).collisions for s in range(16)])
     assert GasParams().steps == PAPER_STEPS == 72_000
     sd = counts.std(ddof=1)

@@ -1,7 +1,9 @@
 """`horolab reproduce --quick` and `horolab report`: files, data, reuse, and errors.
 
-The quick figures run once per session (module fixture); the tests check the numbers
-inside the JSON and CSV, not only that files exist.
+The quick figures run once per session (module fixture, two seeds per figure); the
+tests check the numbers inside the JSON and CSV against what the physics or the
+construction fixes, not only that files exist. The claim rules themselves are tried
+on both sides of their thresholds in test_claims.py.
 """
 
 from __future__ import annotations
@@ -13,14 +15,15 @@ import numpy as np
 import pytest
 
 from horolab.cli import main
-from horolab.figures import FIGURE_NAMES, available
+from horolab.figures import FIGURE_NAMES, available, figure_module
 from horolab.io import read_table
 
 
 @pytest.fixture(scope="module")
 def out(tmp_path_factory):
     d = tmp_path_factory.mktemp("figures")
-    assert main(["reproduce", "all", "--quick", "--out", str(d), "--seed", "7"]) == 0
+    assert main(["reproduce", "all", "--quick", "--out", str(d), "--seed", "7", "--seeds", "2"]) == 0
+    assert main(["report", "--out", str(d)]) == 0
     return d
 
 
@@ -37,6 +40,9 @@ def test_every_figure_exists_and_writes_png_csv_json(out):
         assert (out / name / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         meta = json.loads((out / name / f"{name}.json").read_text())
         assert meta["quick"] is True and meta["seed"] == 7 and meta["caption"]
+        seeded = getattr(figure_module(name), "SEEDED", True)
+        assert meta["seeds"] == (2 if seeded else 1)
+        assert len(meta.get("numbers_by_seed", [None])) == meta["seeds"]
         assert len(read_table(out / name / f"{name}.csv")) >= 2
 
 
@@ -49,7 +55,9 @@ def test_period_minimum_is_where_the_first_order_theory_puts_it(out):
         assert m["torque_at_min_Nm"] == pytest.approx(m["predicted_torque_at_min_Nm"], rel=0.1)
         assert m["torque_at_min_Nm"] > m["threshold_torque_Nm"]
         assert m["amplitude_at_min_rad"] > 0.05  # above α_r: the clock runs there
-    assert n["minimum_wider_for_lower_Q"] is True
+        # the width compared is relative (in ln M_F0), with an error from the fit
+        assert m["relative_width"] == pytest.approx(m["width_Nm"] / m["torque_at_min_Nm"])
+        assert 0 < m["relative_width_stderr"] < m["relative_width"]
 
 
 def test_accuracy_vs_entropy_regions_and_slope(out):

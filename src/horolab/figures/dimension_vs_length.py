@@ -44,6 +44,44 @@ def gaussian_twin(cfg: dict):
     return clock_with(cfg, noise={"kind": "white", "std_Nm": sigma})
 
 
+def fractional_gaussian_noise(n: int, hurst: float, rng: np.random.Generator) -> np.ndarray:
+    """``n`` samples of unit-variance fractional Gaussian noise (Davies–Harte, exact)."""
+    k = np.arange(n + 1.0)
+    h2 = 2 * hurst
+    g = 0.5 * ((k + 1) ** h2 - 2 * k**h2 + np.abs(k - 1) ** h2)
+    c = np.concatenate([g, g[-2:0:-1]])
+    lam = np.maximum(np.fft.fft(c).real, 0.0)
+    z = rng.standard_normal(c.size) + 1j * rng.standard_normal(c.size)
+    return np.fft.fft(np.sqrt(lam / c.size) * z).real[:n]
+
+
+#: Calibration curves: Hurst exponent of the noise and the asymptotic D = 2 − H of its sum.
+CALIBRATION_HURST = {"random walk (D = 1.5)": 0.5, "fBm H = 0.8 (D = 1.2)": 0.8}
+
+
+def calibration(n: int, mean_period_s: float, lengths, seed: int) -> dict:
+    """The same estimator on records of known asymptotic D and the same length.
+
+    Periods ``T̄ + σ·x`` with x white (their E_T is a random walk, D = 1.5) or
+    fractional Gaussian noise of H = 0.8 (E_T is fBm, D = 2 − H = 1.2): what the
+    box counting of a record this long gives for curves whose true D is known.
+    """
+    rng = np.random.default_rng(seed)
+    out = {}
+    for name, h in CALIBRATION_HURST.items():
+        x = rng.standard_normal(n) if h == 0.5 else fractional_gaussian_noise(n, h, rng)
+        p = mean_period_s + 1e-3 * mean_period_s * x
+        start = np.concatenate([[0.0], np.cumsum(p)[:-1]])
+        d = dimension_numbers(p, start, lengths)
+        out[name] = {
+            "hurst_of_noise": h,
+            "asymptotic_dimension": 2 - h,
+            "converged_dimension": d["converged_dimension"],
+            "hurst_dfa": d["hurst_dfa"],
+        }
+    return out
+
+
 def dimension_numbers(periods: np.ndarray, start: np.ndarray | None, lengths) -> dict:
     te = total_error(periods, start_s=start)
     t, e = te.time_s, te.error_s
@@ -125,6 +163,11 @@ def compute(ctx: Context) -> FigureOutput:
         "finite records bias box counting; D is bounded by the number of points "
         "at the finest level fitted — see higuchi_dimension and 2 − H beside it"
     )
+    n_mb = records["Maxwell–Boltzmann"][0]
+    numbers["calibration"] = calibration(
+        n_mb.size, float(n_mb.mean()), 2 ** np.arange(2, int(np.log2(n_mb.size)) + 1),
+        ctx.seed_int(0xD1),
+    )  # fmt: skip
     numbers["measured_source"] = meas.source
     numbers["measured_real"] = meas.real
     settings = {"periods": periods, "preset": "lego", "cover": "points", "method": "windows"}

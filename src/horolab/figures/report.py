@@ -119,6 +119,16 @@ def render(out_dir: Path) -> str:
             "<p><strong>Made with --quick:</strong> few periods and points; numbers "
             "are indicative only.</p>"
         )
+    n_seeds = sorted({f.get("seeds", 1) for f in figures.values()})
+    root = sorted({f.get("seed") for f in figures.values() if f.get("seed") is not None})
+    parts.append(
+        f"<p>Root seed {', '.join(map(str, root))}; {'/'.join(map(str, n_seeds))} seeds per "
+        "figure. A statistic over several seeds is judged on its mean ± the standard error "
+        "over seeds (95 %, Student's t); 'fraction holding' is the share of seeds for which "
+        "the rule holds at face value. Claims about the measured clock are judged only on a "
+        "real recording (<code>--recording</code>). The same table is in "
+        "<code>report.json</code>.</p>"
+    )
     parts.append(
         "<h2>The paper's numbers beside ours</h2><table><tr><th>figure</th>"
         "<th>the paper says</th><th>paper</th><th>ours</th><th>±</th>"
