@@ -401,6 +401,12 @@ def self_similarity_parts() -> tuple[Part, ...]:
 
 # --- the claims -------------------------------------------------------------------------
 
+WHY_WIDTH = (
+    "In ln M_F0 the minimum is not wider for lower Q: to first order its curvature is "
+    "T0·u²Q²α_r²/512 with u = α_r² + 16/(Qα_r)², smallest (the relative width largest) "
+    "near Q = 4/α_r² = 1600, between the figure's Q values; the paper's wider minimum at "
+    "lower Q is the 1/Q scaling of the torque at the minimum on a linear torque axis"
+)
 WHY_SLOPE = (
     "Linear-noise theory (phase diffusion of white torque noise) gives N ∝ A² ∝ ΔS only "
     "while the amplitude is small: as A grows, the amplitude-dependent circular and "
@@ -430,6 +436,7 @@ CLAIMS: list[Claim] = [
                 "minimum) at Q = 1000 over 2000 and 2000 over 4000; the less certain of the two",
             ),
         ),
+        why_not=WHY_WIDTH,
     ),
     Claim(
         "accuracy-vs-entropy",

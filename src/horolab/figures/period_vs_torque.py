@@ -6,6 +6,12 @@ of several amplitude relaxation times (Q/π periods each). The minimum of T(M_F0
 then located per Q by a golden-section search on the same simulations, and compared
 with the first-order (describing-function) estimate of where it should be:
 A_min² = α_r² + 16/(Q α_r)², i.e. M_F0 = π I ω0² A_min²/(4 Q α_r).
+
+The width of the minimum is compared in ln M_F0 (width / torque at the minimum): the
+torque at the minimum scales about as 1/Q, so an absolute width shrinks with Q
+whatever the curve does. To first order (T/T0 − 1 = u/16 − √(u − α_r²)/(2Qα_r),
+u = A²) the curvature there is κ = T0·u²Q²α_r²/512 with u = A_min²: it has a
+minimum (the relative width a maximum) near Q = 4/α_r², 1600 for α_r = 0.05.
 """
 
 from __future__ import annotations
@@ -134,6 +140,12 @@ def compute(ctx: Context) -> FigureOutput:
             "threshold_torque_Nm": threshold,
             "curvature_d2T_dlnM2_s": kappa,
             "curvature_stderr_s": kappa_se,
+            # first order: T/T0 − 1 = u/16 − √(u − α_r²)/(2Qα_r), u = A², ln M = ln u + c
+            "predicted_curvature_d2T_dlnM2_s": pend.small_amplitude_period_s
+            * (alpha_r**2 + 16 / (q * alpha_r) ** 2) ** 2
+            * q**2
+            * alpha_r**2
+            / 512,
             "width_Nm": t_min * rel_width,
             "relative_width": rel_width,
             "relative_width_stderr": rel_width_se,
