@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from horolab.figures.accuracy_theory import accuracy_linear_noise
+from horolab.figures.accuracy_theory import accuracy_linear_noise, record_fraction
 
 FIG5 = {
     "inertia_kg_m2": 1.0,
@@ -67,3 +67,19 @@ def test_escapement_term_is_the_first_harmonic_of_the_grasshopper_torque():
     numeric = (period(a + h) - period(a - h)) / (2 * h)
     out = theory([a], m0, 4000.0)
     assert out["dT_dA_s_per_rad"][0] - t0 * a / 8 == pytest.approx(numeric, rel=1e-3)
+
+
+def test_record_fraction_against_a_simulated_ar1_process():
+    """The share of an AR(1) variance a record of n samples sees about its own mean."""
+    rng = np.random.default_rng(3)
+    tau, n, m = 50.0, 200, 4000
+    r = math.exp(-1 / tau)
+    x = np.empty((m, n))
+    x[:, 0] = rng.standard_normal(m)
+    for i in range(1, n):
+        x[:, i] = r * x[:, i - 1] + math.sqrt(1 - r * r) * rng.standard_normal(m)
+    s2 = x.var(axis=1, ddof=1)
+    expected = record_fraction(n, tau)
+    assert abs(s2.mean() - expected) < 4 * s2.std(ddof=1) / math.sqrt(m)
+    assert record_fraction(10**5, 10.0) == pytest.approx(1.0, abs=1e-3)  # long record
+    assert record_fraction(20, 1e4) < 0.01  # short record: almost none

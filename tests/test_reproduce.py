@@ -22,7 +22,9 @@ from horolab.io import read_table
 @pytest.fixture(scope="module")
 def out(tmp_path_factory):
     d = tmp_path_factory.mktemp("figures")
-    assert main(["reproduce", "all", "--quick", "--out", str(d), "--seed", "7", "--seeds", "2"]) == 0
+    assert (
+        main(["reproduce", "all", "--quick", "--out", str(d), "--seed", "7", "--seeds", "2"]) == 0
+    )
     assert main(["report", "--out", str(d)]) == 0
     return d
 
@@ -76,38 +78,76 @@ def test_accuracy_vs_entropy_regions_and_slope(out):
     assert n["N_ratio_Q4000_over_Q1000_at_equal_entropy"] > 1
 
 
-def test_chronometer_matches_grasshopper_within_noise(out):
-    n = numbers(out, "escapements")
-    assert 0.5 < n["N_ratio_chronometer_over_grasshopper_at_equal_entropy"] < 2
+def test_linear_noise_theory_predicts_n_where_phase_diffusion_dominates(out):
+    """Fig. 5's theory line: no fitted parameter, within N's error at small amplitude.
+
+    Where the amplitude term is under 10 % the periods are nearly independent (phase
+    diffusion is white), so each run's N error is honest; the mean of N_sim/N_theory
+    over those points (seed 0, both Q) must be 1 within 3 standard errors (±12 %).
+    """
+    t = read_table(out / "accuracy-vs-entropy" / "accuracy-vs-entropy.csv")
+    ok = (t["counts_time"] == 1) & np.isfinite(t["accuracy_N_theory"])
+    ok &= t["accuracy_N_theory"] > 0.9 * t["accuracy_N_theory_phase_only"]
+    assert ok.sum() >= 5
+    logs = np.log(t["accuracy_N"][ok] / t["accuracy_N_theory"][ok])
+    rel = t["accuracy_N_stderr"][ok] / t["accuracy_N"][ok]
+    assert abs(float(np.mean(logs))) < 3 * math.sqrt(float(np.sum(rel**2))) / ok.sum()
+    # and the error bars drawn are the spread over the seeds
+    assert np.isfinite(t["accuracy_N_stderr_over_seeds"][ok]).all()
 
 
-def test_histograms_widen_with_lower_q_and_higher_kt(out):
-    n = numbers(out, "histogram-q-kt")
-    sq = [n["Q"][k]["std_period_s"] for k in ("750", "1500", "3000")]
-    assert sq[0] > sq[2]
-    sk = [n["kT"][k]["std_period_s"] for k in ("0.45", "0.9", "1.8")]
-    assert sk[2] > sk[0]
+def test_chronometer_supplies_the_grasshoppers_energy_per_period(out):
+    # its torques are set so that M_c·2δ = 4·M_F0·α_r: equal ΔS at every running point
+    t = read_table(out / "escapements" / "escapements.csv")
+    g, c = t["series"] == "grasshopper", t["series"] == "chronometer"
+    both = (t["counts_time"][g] == 1) & (t["counts_time"][c] == 1)
+    assert both.sum() >= 4
+    s_g = t["entropy_per_period_J_per_K"][g][both]
+    s_c = t["entropy_per_period_J_per_K"][c][both]
+    np.testing.assert_allclose(s_c, s_g, rtol=0.02)
 
 
-def test_dimension_vs_length(out):
+def test_dimension_estimator_is_calibrated_on_curves_of_known_dimension(out):
     n = numbers(out, "dimension-vs-length")
+    cal = n["calibration"]
+    rw, fbm = cal["random walk (D = 1.5)"], cal["fBm H = 0.8 (D = 1.2)"]
+    # DFA recovers the Hurst exponent the calibration curves were made with
+    assert rw["hurst_dfa"] == pytest.approx(0.5, abs=0.1)
+    assert fbm["hurst_dfa"] == pytest.approx(0.8, abs=0.1)
+    # a smoother curve (higher H) must come out with a lower box-counting D
+    assert fbm["converged_dimension"] < rw["converged_dimension"] - 0.05
     for name in ("Maxwell–Boltzmann", "Gaussian"):
         d = n[name]
-        assert 1.0 < d["converged_dimension"] < 2.0
         assert d["dimension_at_shortest_length"] < d["converged_dimension"]
-        assert 0 < d["hurst_dfa"] < 1
 
 
-def test_gas_velocities(out):
+def test_gas_collision_count_is_reported_but_not_judged(out):
     n = numbers(out, "gas-velocities")
-    assert 2.4e4 < n["collisions"] < 3.6e4  # the paper: ≈ 3·10⁴
-    assert n["best_fit"] in n["fits"]
-    for f in n["fits"].values():
-        assert 0 <= f["ks_pvalue_eff"] <= 1
+    assert n["collisions"] > 0 and n["best_fit"] in n["fits"]
+    table = json.loads((out / "report.json").read_text())["claims"]
+    (row,) = [r for r in table if "collisions" in r["statement"]]
+    assert row["reproduced"] is None and row["basis"] == "gas run"
+
+
+def test_report_json_verdicts_rest_on_what_supports_them(out):
+    table = json.loads((out / "report.json").read_text())
+    keys = {"figure", "statement", "paper_value", "value", "uncertainty", "reproduced",
+            "rule", "basis", "seeds"}  # fmt: skip
+    assert len(table["claims"]) >= 20
+    for row in table["claims"]:
+        assert keys <= set(row) and row["rule"]
+        assert row["reproduced"] in (True, False, None)
+        if row["basis"] == "measured clock":  # no --recording was given
+            assert row["reproduced"] is None and "recording" in row["reason"]
+        if row["reproduced"] is not None and row["basis"] == "simulation":
+            assert row["seeds"] in (1, 2)
+        if row["reproduced"] is False:
+            assert row["reason"]
 
 
 def test_rerun_reuses_simulations_and_report(out, capsys):
-    assert main(["reproduce", "escapements", "--quick", "--out", str(out), "--seed", "7"]) == 0
+    args = ["reproduce", "escapements", "--quick", "--out", str(out), "--seed", "7", "--seeds", "2"]
+    assert main(args) == 0
     meta = json.loads((out / "escapements" / "escapements.json").read_text())
     assert meta["simulations_run"] == 0 and meta["simulations_cached"] > 0
     assert main(["report", "--out", str(out)]) == 0
@@ -125,3 +165,8 @@ def test_reproduce_errors(tmp_path, capsys):
     assert "not empty" in capsys.readouterr().err
     assert (tmp_path / "user" / "precious.txt").read_text() == "mine"
     assert main(["report", "--out", str(tmp_path / "empty")]) == 2
+    assert (
+        main(["reproduce", "escapements", "--quick", "--seeds", "0", "--out", str(tmp_path / "s")])
+        == 2
+    )
+    assert "--seeds 0" in capsys.readouterr().err

@@ -19,6 +19,12 @@ amplitude A:
 Then ``N = T²/(σ_T,φ² + (dT/dA)² Var(A))``: linear in ΔS while the first term
 dominates, bending below slope 1 as the amplitude grows. First order in the noise,
 first harmonic in the escapement; no fitted parameter.
+
+**Record length.** The amplitude relaxes in ``τ = Q/ω0`` (``Q/2π`` periods: 637 at
+Q = 4000), so a record of n periods sees only part of ``Var(A)`` about its own mean:
+the fraction ``(n/(n − 1))·(1 − Σ_ij ρ^|i−j| / n²)``, ``ρ = exp(−2π/Q)`` per period
+(:func:`record_fraction`). N at large amplitude therefore depends on the run's
+length; with ``record_periods`` the theory is that of a record of that length.
 """
 
 from __future__ import annotations
@@ -27,6 +33,20 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike
+
+
+def record_fraction(record_periods: int, relaxation_periods: float) -> float:
+    """Expected share of an AR(1) process's variance seen about the mean of n samples.
+
+    ``E[s²]/σ² = (n/(n − 1))·(1 − Σ_ij ρ^|i−j| / n²)`` with ``ρ = exp(−1/τ)``.
+    """
+    n = int(record_periods)
+    if n < 2:
+        return 0.0
+    rho = math.exp(-1.0 / relaxation_periods)
+    k = np.arange(1, n, dtype=float)
+    total = n + 2.0 * float(np.sum((n - k) * rho**k))
+    return (n / (n - 1)) * (1.0 - total / n**2)
 
 
 def accuracy_linear_noise(
@@ -38,6 +58,7 @@ def accuracy_linear_noise(
     quality_factor: float,
     alpha_r_rad: float,
     noise_intensity_Nm2_s: float,
+    record_periods: int | None = None,
 ) -> dict[str, np.ndarray]:
     """N from phase diffusion alone, and with the amplitude's feed-through.
 
@@ -51,12 +72,15 @@ def accuracy_linear_noise(
         The escapement's release angle.
     noise_intensity_Nm2_s : float
         ``σ²Δt``: variance of the per-step torque times the step (N² m² s).
+    record_periods : int, optional
+        Length of the record σ_T is taken over; ``None``: an endless record.
 
     Returns
     -------
     dict of ndarray
-        ``N_phase`` (∝ A²), ``N`` (with the amplitude term), ``dT_dA_s_per_rad`` and
-        ``sigma_T_s``; NaN where A ≤ α_r (the clock does not run).
+        ``N_phase`` (∝ A²), ``N`` (with the amplitude term, for the record length),
+        ``N_long_record`` (endless record), ``dT_dA_s_per_rad`` and ``sigma_T_s``; NaN
+        where A ≤ α_r (the clock does not run).
     """
     a = np.asarray(amplitude_rad, dtype=float)
     m0 = np.asarray(torque_Nm, dtype=float)
@@ -76,10 +100,13 @@ def accuracy_linear_noise(
             / (math.pi * i * w**2 * a_ok**3 * np.sqrt(a_ok**2 - ar**2))
         )
         dt_da = circular + escapement
-        var = var_phase + dt_da**2 * var_a
+        seen = 1.0 if record_periods is None else record_fraction(record_periods, q / (2 * math.pi))
+        var = var_phase + seen * dt_da**2 * var_a
+        var_long = var_phase + dt_da**2 * var_a
     return {
         "N_phase": t**2 / var_phase,
         "N": t**2 / var,
+        "N_long_record": t**2 / var_long,
         "dT_dA_s_per_rad": dt_da,
         "sigma_T_s": np.sqrt(var),
     }

@@ -41,8 +41,8 @@ def grasshopper_clocks(torques, q: float, transient: int):
     ]
 
 
-def theory(clock, c: Curve) -> dict[str, np.ndarray]:
-    """The linear-noise theory (:mod:`.accuracy_theory`) at each run's amplitude."""
+def theory(clock, c: Curve, periods: int) -> dict[str, np.ndarray]:
+    """The linear-noise theory (:mod:`.accuracy_theory`) at each run's amplitude and length."""
     pend, esc = clock.pendulum, clock.escapement
     sigma = clock.noise.std_torque_Nm(clock.integration.dt_s)
     return accuracy_linear_noise(
@@ -53,6 +53,7 @@ def theory(clock, c: Curve) -> dict[str, np.ndarray]:
         quality_factor=pend.quality_factor,
         alpha_r_rad=esc.alpha_r_rad,
         noise_intensity_Nm2_s=sigma**2 * clock.integration.dt_s,
+        record_periods=periods,
     )
 
 
@@ -66,9 +67,11 @@ def theory_numbers(c: Curve, r: dict, th: dict[str, np.ndarray]) -> dict:
     if m.sum() < 3:
         return {}
     s_th, _, _ = loglog_fit(c.entropy_J_per_K[m], th["N"][m])
+    s_long, _, _ = loglog_fit(c.entropy_J_per_K[m], th["N_long_record"][m])
     ratio = c.accuracy_N[m] / th["N"][m]
     return {
         "theory_slope_loglog_region2": s_th,
+        "theory_slope_loglog_region2_long_record": s_long,
         "theory_phase_only_slope": 1.0,
         "N_over_theory_median_region2": float(np.median(ratio)),
         "N_over_theory_range_region2": [float(ratio.min()), float(ratio.max())],
@@ -116,6 +119,7 @@ def draw_curves(
         legend_title += (
             "\nlinear-noise theory: dotted, phase diffusion only (N ∝ ΔS);"
             "\ndashed, with the amplitude's feed-through (circular + escapement error)"
+            "\nover a record of the run's length"
         )
     ax.legend(fontsize=8, title=legend_title, title_fontsize=7)
 
@@ -131,7 +135,7 @@ def compute(ctx: Context) -> FigureOutput:
         c = curve(torques, runs)
         name = f"Q={q:g}"
         curves[name], info[name] = c, regions(c)
-        th = theories[name] = theory(clocks[0], c)
+        th = theories[name] = theory(clocks[0], c, periods)
         info[name].update(theory_numbers(c, info[name], th))
         series[name] = {
             "torque_Nm": c.torque_Nm,
@@ -216,7 +220,8 @@ def combine(outputs: list[FigureOutput]) -> FigureOutput:
         fontsize=8,
         title="error bars: standard error over seeds; regions from seed 0\n"
         "linear-noise theory: dotted, phase diffusion only (N ∝ ΔS);\n"
-        "dashed, with the amplitude's feed-through (circular + escapement error)",
+        "dashed, with the amplitude's feed-through (circular + escapement error)\n"
+        "over a record of the run's length",
         title_fontsize=7,
     )
     table = dict(t0)

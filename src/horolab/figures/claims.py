@@ -111,7 +111,7 @@ class Claim:
     paper_value: str
     basis: str
     parts: tuple[Part, ...] = ()
-    why_not: str = ""
+    why_not: str | Callable[[list[Numbers]], str] = ""
     custom: Callable[[list[Numbers]], Verdict] | None = field(default=None, compare=False)
 
     @property
@@ -158,7 +158,8 @@ class Claim:
         first = next((e for _, e, _ in results if isinstance(e, Estimate)), None)
         reason = "; ".join(reasons) if reproduced is not True else ""
         if reproduced is False and self.why_not:
-            reason = f"{reason}. {self.why_not}"
+            why = self.why_not(seeds) if callable(self.why_not) else self.why_not
+            reason = f"{reason}. {why}"
         return Verdict(
             "; ".join(value) or "n/a",
             "; ".join(unc),
@@ -407,13 +408,33 @@ WHY_WIDTH = (
     "near Q = 4/α_r² = 1600, between the figure's Q values; the paper's wider minimum at "
     "lower Q is the 1/Q scaling of the torque at the minimum on a linear torque axis"
 )
-WHY_SLOPE = (
-    "Linear-noise theory (phase diffusion of white torque noise) gives N ∝ A² ∝ ΔS only "
-    "while the amplitude is small: as A grows, the amplitude-dependent circular and "
-    "escapement errors turn the amplitude's slow fluctuations into period scatter, which "
-    "bends log N against log ΔS below slope 1 — the theory drawn on the figure shows the "
-    "same bend"
-)
+
+
+def why_slope(curve: str) -> Callable[[list[Numbers]], str]:
+    """The referee's reason for a slope below 1: the linear-noise theory's own slope."""
+
+    def why(seeds: list[Numbers]) -> str:
+        th = [_g(n, curve, "theory_slope_loglog_region2") for n in seeds]
+        th = [x for x in th if _finite(x)]
+        long = [_g(n, curve, "theory_slope_loglog_region2_long_record") for n in seeds]
+        long = [x for x in long if _finite(x)]
+        pred = (
+            f"over the same ΔS and record length it predicts slope {sum(th) / len(th):.3f} "
+            f"({sum(long) / len(long):.3f} for an endless record)"
+            if th and long
+            else "it predicts a slope below 1 at large amplitude"
+        )
+        return (
+            "Physics, not the rule: linear-noise theory (no fitted parameter, drawn on the "
+            "figure) gives N ∝ A² ∝ ΔS only while phase diffusion dominates; as A grows the "
+            "circular and escapement errors turn the amplitude's slow fluctuations into "
+            f"period scatter, and {pred} — the less, the shorter the record against the "
+            "amplitude relaxation time Q/ω0"
+        )
+
+    return why
+
+
 WHY_DIMENSION = (
     "The box-counting D of a finite record depends on its length and on the estimator "
     "(see the random-walk calibration in the figure's numbers); the model's E_T(t) is "
@@ -452,7 +473,7 @@ CLAIMS: list[Claim] = [
                 "bootstrapped sup-F breakpoint test)",
             ),
         ),
-        why_not=WHY_SLOPE,
+        why_not=why_slope("Q=4000"),
     ),
     Claim(
         "accuracy-vs-entropy",
@@ -468,7 +489,7 @@ CLAIMS: list[Claim] = [
                 "bootstrapped sup-F breakpoint test)",
             ),
         ),
-        why_not=WHY_SLOPE,
+        why_not=why_slope("Q=1000"),
     ),
     Claim(
         "accuracy-vs-entropy",
