@@ -303,7 +303,8 @@ def test_simulated_tails_over_seeds():
 
 
 def mb(d, d4=1.0, gauss=None):
-    out = {"Maxwell–Boltzmann": {"converged_dimension": d, "dimension_at_shortest_length": d4}}
+    seg = {"converged_dimension": d, "dimension_at_shortest_length": d4}
+    out = {"Maxwell–Boltzmann": {"converged_dimension": d, "segments_cover": seg}}
     if gauss is not None:
         out["Gaussian"] = {"converged_dimension": gauss}
     return out
@@ -340,3 +341,32 @@ def test_dimension_starts_at_one_and_stays_below_brownian():
                  for n in low]  # fmt: skip
     assert verdict("dimension-vs-length", c, with_meas) is True
     assert verdict("dimension-vs-length", c, [real(n) for n in with_meas]) is False
+
+
+def test_reasons_for_a_no_quote_the_theory_and_the_calibration():
+    n = {
+        "Q=4000": {
+            "slope_loglog": 0.91,
+            "slope_loglog_stderr": 0.01,
+            "region2_points": 12,
+            "theory_slope_loglog_region2": 0.905,
+            "theory_slope_loglog_region2_long_record": 0.8,
+        }
+    }
+    v = claim("accuracy-vs-entropy", "(Q = 4000)").evaluate(n)
+    assert v.reproduced is False and "predicts slope 0.905" in v.reason
+
+    def d(x, rw=1.39, fbm=1.15):
+        cal = {
+            "random walk (D = 1.5)": {"converged_dimension": rw},
+            "fBm H = 0.8 (D = 1.2)": {"converged_dimension": fbm},
+        }
+        out = mb(x)
+        out["Maxwell–Boltzmann"]["hurst_dfa"] = 0.5
+        return {**out, "calibration": cal}
+
+    c = claim("dimension-vs-length", "Maxwell–Boltzmann noise: D")
+    v = c.evaluate([d(x) for x in (1.38, 1.39, 1.385)])
+    assert v.reproduced is False and "that of a random walk" in v.reason
+    v = c.evaluate([d(x, rw=1.6, fbm=1.33) for x in (1.32, 1.33, 1.325)])
+    assert v.reproduced is False and "estimator's bias" in v.reason

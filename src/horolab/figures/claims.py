@@ -374,9 +374,19 @@ def dimension(
     return stat
 
 
+def segments_stat(key: str) -> Callable[[Numbers], Stat | NotJudged]:
+    """A number of the MB model's segments cover (the curve as plotted)."""
+
+    def stat(n: Numbers) -> Stat | NotJudged:
+        d = _g(n, "Maxwell–Boltzmann", "segments_cover", key)
+        return Stat(d) if _finite(d) else NotJudged("no dimension")
+
+    return stat
+
+
 def dimension_growth(n: Numbers) -> Stat | NotJudged:
-    a = _g(n, "Maxwell–Boltzmann", "dimension_at_shortest_length")
-    b = _g(n, "Maxwell–Boltzmann", "converged_dimension")
+    a = _g(n, "Maxwell–Boltzmann", "segments_cover", "dimension_at_shortest_length")
+    b = _g(n, "Maxwell–Boltzmann", "segments_cover", "converged_dimension")
     return Stat(b - a) if _finite(a, b) else NotJudged("no dimension")
 
 
@@ -435,12 +445,40 @@ def why_slope(curve: str) -> Callable[[list[Numbers]], str]:
     return why
 
 
-WHY_DIMENSION = (
-    "The box-counting D of a finite record depends on its length and on the estimator "
-    "(see the random-walk calibration in the figure's numbers); the model's E_T(t) is "
-    "closer to a random walk (D = 1.5) than the paper's D ≈ 1.2 implies, so with the "
-    "preset's assumed α_r and torque the MB model does not have the paper's memory"
-)
+def _mean_of(seeds: list[Numbers], *path: str) -> float | None:
+    xs = [_g(n, *path) for n in seeds]
+    xs = [x for x in xs if _finite(x)]
+    return sum(xs) / len(xs) if xs else None
+
+
+def why_dimension(series: str) -> Callable[[list[Numbers]], str]:
+    """The referee's reason for a D off the paper's: the estimator's calibration."""
+
+    def why(seeds: list[Numbers]) -> str:
+        d = _mean_of(seeds, series, "converged_dimension")
+        h = _mean_of(seeds, series, "hurst_dfa")
+        rw = _mean_of(seeds, "calibration", "random walk (D = 1.5)", "converged_dimension")
+        fbm = _mean_of(seeds, "calibration", "fBm H = 0.8 (D = 1.2)", "converged_dimension")
+        if None in (d, h, rw, fbm):
+            return "The estimator's calibration is missing"
+        head = (
+            f"The same estimator on records of this length gives {rw:.3f} for a random walk "
+            f"(true D 1.5) and {fbm:.3f} for fBm with H = 0.8 (true D 1.2); ours is {d:.3f} "
+            f"(DFA H = {h:.2f}), "
+        )
+        if abs(d - rw) < abs(d - fbm):
+            return head + (
+                "that of a random walk: the model lacks the memory that D ≈ 1.2 needs, so "
+                "the difference is the model (its assumed α_r, torque and noise), not the "
+                "box counting"
+            )
+        return head + (
+            "that of a curve whose true D is about 1.2: the estimator's bias at this record "
+            "length, not the model, separates it from the paper's value"
+        )
+
+    return why
+
 
 CLAIMS: list[Claim] = [
     Claim(
@@ -697,16 +735,18 @@ CLAIMS: list[Claim] = [
         (
             Part(
                 "D(4 periods)",
-                dimension("Maxwell–Boltzmann", "dimension_at_shortest_length"),
+                segments_stat("dimension_at_shortest_length"),
                 Within(0.85, 1.15, 0.15),
-                "box-counting D of the MB model's E_T over 4 periods, within 0.15 of 1",
+                "box-counting D of the MB model's E_T over 4 periods, within 0.15 of 1, "
+                "counted on the curve as plotted (segments cover: the paper's 'two periods "
+                "make a straight line'; 4 points cannot fill boxes like a line)",
                 needs_seeds="window spread is not a standard error",
             ),
             Part(
                 "growth",
                 dimension_growth,
                 Above(0.0),
-                "converged D minus D over 4 periods",
+                "converged D minus D over 4 periods (segments cover)",
                 needs_seeds="window spread is not a standard error",
             ),
         ),
@@ -727,7 +767,7 @@ CLAIMS: list[Claim] = [
                 needs_seeds="window spread is not a standard error",
             ),
         ),
-        why_not=WHY_DIMENSION,
+        why_not=why_dimension("Maxwell–Boltzmann"),
     ),
     Claim(
         "dimension-vs-length",
@@ -745,6 +785,7 @@ CLAIMS: list[Claim] = [
                 needs_seeds="window spread is not a standard error",
             ),
         ),
+        why_not=why_dimension("Gaussian"),
     ),
     Claim(
         "dimension-vs-length",
