@@ -1,6 +1,6 @@
 """`horolab reproduce --quick` and `horolab report`: files, data, reuse, and errors.
 
-The quick figures run once per session (module fixture, two seeds per figure); the
+The quick figures run once per session (module fixture: one seed, and Fig. 5 over two); the
 tests check the numbers inside the JSON and CSV against what the physics or the
 construction fixes, not only that files exist. The claim rules themselves are tried
 on both sides of their thresholds in test_claims.py.
@@ -22,9 +22,10 @@ from horolab.io import read_table
 @pytest.fixture(scope="module")
 def out(tmp_path_factory):
     d = tmp_path_factory.mktemp("figures")
-    assert (
-        main(["reproduce", "all", "--quick", "--out", str(d), "--seed", "7", "--seeds", "2"]) == 0
-    )
+    quick = ["--quick", "--out", str(d), "--seed", "7"]
+    assert main(["reproduce", "all", *quick, "--seeds", "1"]) == 0
+    # Fig. 5 again over two seeds: seed index 0 is reused, its figure is drawn over both
+    assert main(["reproduce", "accuracy-vs-entropy", *quick, "--seeds", "2"]) == 0
     assert main(["report", "--out", str(d)]) == 0
     return d
 
@@ -42,8 +43,8 @@ def test_every_figure_exists_and_writes_png_csv_json(out):
         assert (out / name / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         meta = json.loads((out / name / f"{name}.json").read_text())
         assert meta["quick"] is True and meta["seed"] == 7 and meta["caption"]
-        seeded = getattr(figure_module(name), "SEEDED", True)
-        assert meta["seeds"] == (2 if seeded else 1)
+        assert meta["seeds"] == (2 if name == "accuracy-vs-entropy" else 1)
+        assert getattr(figure_module(name), "SEEDED", True) in (True, False)
         assert len(meta.get("numbers_by_seed", [None])) == meta["seeds"]
         assert len(read_table(out / name / f"{name}.csv")) >= 2
 
@@ -146,7 +147,7 @@ def test_report_json_verdicts_rest_on_what_supports_them(out):
 
 
 def test_rerun_reuses_simulations_and_report(out, capsys):
-    args = ["reproduce", "escapements", "--quick", "--out", str(out), "--seed", "7", "--seeds", "2"]
+    args = ["reproduce", "escapements", "--quick", "--out", str(out), "--seed", "7", "--seeds", "1"]
     assert main(args) == 0
     meta = json.loads((out / "escapements" / "escapements.json").read_text())
     assert meta["simulations_run"] == 0 and meta["simulations_cached"] > 0

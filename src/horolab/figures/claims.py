@@ -719,6 +719,12 @@ CLAIMS: list[Claim] = [
                 needs_seeds=CORRELATED,
             ),
         ),
+        why_not=(
+            "Each period of the model integrates about 9·10⁴ independent per-step torques "
+            "(1.8 s at 20 µs), so by the central limit theorem its period scatter is "
+            "Gaussian whatever the per-step distribution: a Maxwell–Boltzmann shape per "
+            "step cannot make the periods heavy-tailed"
+        ),
     ),
     Claim(
         "self-similarity",

@@ -129,6 +129,11 @@ def render(out_dir: Path) -> str:
         "real recording (<code>--recording</code>). The same table is in "
         "<code>report.json</code>.</p>"
     )
+    counts = [sum(r["reproduced"] is v for r in rows) for v in (True, False, None)]
+    parts.append(
+        f"<p><strong>{counts[0]} reproduced, {counts[1]} not reproduced, {counts[2]} not "
+        "judged.</strong> Each 'no' and 'not judged' says why in the last column.</p>"
+    )
     parts.append(
         "<h2>The paper's numbers beside ours</h2><table><tr><th>figure</th>"
         "<th>the paper says</th><th>paper</th><th>ours</th><th>±</th>"
