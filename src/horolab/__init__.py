@@ -5,23 +5,63 @@ The public API: build a :class:`Clock` from the model dataclasses (SI units) and
 (TOML sections), :func:`load_preset` gives the built-in ones.
 """
 
+import sys
+import types
+
 __version__ = "0.4.0"
 
-from .config import apply_set, clock_from_config, clock_to_config, load_preset  # noqa: E402
-from .model import (  # noqa: E402
-    ChronometerEscapement,
-    Clock,
-    Environment,
-    GasNoise,
-    GrasshopperEscapement,
-    Integration,
-    MaxwellBoltzmannNoise,
-    NoEscapement,
-    NoNoise,
-    Pendulum,
-    WhiteNoise,
-)
-from .simulate import SimulationResult, simulate  # noqa: E402
+#: Public names and the modules that define them, imported on first use so that
+#: ``import horolab`` (and ``horolab --help``) loads neither numpy nor numba.
+_LAZY = {
+    **dict.fromkeys(("apply_set", "clock_from_config", "clock_to_config", "load_preset"), "config"),
+    **dict.fromkeys(
+        (
+            "ChronometerEscapement",
+            "Clock",
+            "Environment",
+            "GasNoise",
+            "GrasshopperEscapement",
+            "Integration",
+            "MaxwellBoltzmannNoise",
+            "NoEscapement",
+            "NoNoise",
+            "Pendulum",
+            "WhiteNoise",
+        ),
+        "model",
+    ),
+    **dict.fromkeys(("SimulationResult", "simulate"), "simulate"),
+}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'horolab' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+class _Package(types.ModuleType):
+    """The package module: importing the submodule ``horolab.simulate`` binds its name
+    on the package, where the public name is the function (as when it was imported
+    eagerly here)."""
+
+    def __setattr__(self, name: str, value) -> None:
+        if name == "simulate" and isinstance(value, types.ModuleType):
+            value = value.simulate
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
 
 __all__ = [
     "ChronometerEscapement",

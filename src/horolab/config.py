@@ -10,7 +10,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +17,7 @@ from .errors import HorolabError
 from .model import Clock, Environment, Integration, Pendulum
 from .model.escapements import ESCAPEMENTS
 from .model.noise import NOISES
+from .presets import preset_names, preset_text
 
 #: Sections without a kind, and their classes.
 PLAIN_SECTIONS: dict[str, type] = {
@@ -110,18 +110,12 @@ def clock_to_config(clock: Clock) -> dict[str, Any]:
     return out
 
 
-def preset_names() -> list[str]:
-    """Names of the built-in presets."""
-    files = resources.files("horolab") / "presets"
-    return sorted(p.name[: -len(".toml")] for p in files.iterdir() if p.name.endswith(".toml"))
-
-
 def load_preset(name: str) -> dict[str, Any]:
     """The configuration dict of a built-in preset."""
     names = preset_names()
     if name not in names:
         raise HorolabError(f"preset {name!r} does not exist; presets: {', '.join(names)}")
-    text = (resources.files("horolab") / "presets" / f"{name}.toml").read_text("utf-8")
+    text = preset_text(name)
     return _strip_notes(tomllib.loads(text))
 
 

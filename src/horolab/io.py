@@ -14,11 +14,12 @@ import os
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from .errors import HorolabError, require
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def sidecar_path(path: str | os.PathLike[str]) -> Path:
@@ -70,6 +71,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, force: bool = Fal
 
 
 def _jsonable(obj: Any) -> Any:
+    import numpy as np  # numpy is imported where a command needs it, not by ``--help``
+
     if isinstance(obj, Mapping):
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -109,6 +112,8 @@ def write_table(
     With ``sidecar`` the mapping is written as JSON to :func:`sidecar_path`; both
     files are checked for overwriting before either is written.
     """
+    import numpy as np
+
     p = check_writable(path, force)
     if sidecar is not None:
         check_writable(sidecar_path(p), force)
@@ -203,6 +208,8 @@ def _is_number(s: str) -> bool:
 
 
 def _parse_column(col: list[str]) -> np.ndarray:
+    import numpy as np
+
     try:
         if col and all(c.lstrip("-").isdigit() for c in col):
             return np.array([int(c) for c in col], dtype=np.int64)

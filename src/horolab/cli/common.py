@@ -6,7 +6,7 @@ import argparse
 import shlex
 import sys
 
-from ..config import preset_names, resolve_config
+from ..presets import preset_names
 
 
 def add_clock_options(p: argparse.ArgumentParser) -> None:
@@ -23,6 +23,8 @@ def add_clock_options(p: argparse.ArgumentParser) -> None:
 
 
 def config_from_args(args: argparse.Namespace) -> dict:
+    from ..config import resolve_config
+
     return resolve_config(args.preset, args.config, args.sets)
 
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-import numpy as np
-
 from ..errors import HorolabError
 
 
@@ -60,6 +58,8 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..gas.fit import fit_bulk, fit_wall_hits
     from ..gas.params import GasParams, has_steady_state
     from ..gas.run import seed_from, simulate_gas

@@ -6,10 +6,8 @@ import argparse
 import math
 import sys
 
-from ..config import clock_from_config
 from ..errors import HorolabError
 from ..io import check_writable, sidecar_path, to_json, write_table
-from ..simulate import simulate
 from .common import add_clock_options, command_line, config_from_args
 
 
@@ -36,6 +34,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..config import clock_from_config
+    from ..simulate import simulate
+
     cfg = config_from_args(args)
     clock = clock_from_config(cfg)
     if args.periods < 2:

@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
-
-import numpy as np
+from typing import TYPE_CHECKING, ClassVar
 
 from ..errors import HorolabError
 from ._validate import choice, positive
+
+if TYPE_CHECKING:
+    import numpy as np
 
 MB_SIGNS = ("paper", "random", "mean-removed")
 RAW_NONE, RAW_NORMAL, RAW_UNIFORM = 0, 1, 2
@@ -36,7 +37,15 @@ class KernelNoise:
     table: np.ndarray  # float64[n] (empty unless code 3)
 
 
+def _empty() -> np.ndarray:
+    import numpy as np
+
+    return np.zeros(0)
+
+
 def _params(*values: float) -> np.ndarray:
+    import numpy as np  # here, not at import: the model is built without numpy
+
     p = np.zeros(8)
     p[: len(values)] = values
     return p
@@ -67,7 +76,7 @@ class NoNoise(Noise):
     kind: ClassVar[str] = "none"
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:
-        return KernelNoise(0, RAW_NONE, _params(), np.zeros(0))
+        return KernelNoise(0, RAW_NONE, _params(), _empty())
 
 
 @dataclass(frozen=True)
@@ -109,7 +118,7 @@ class WhiteNoise(Noise):
         return self.std_torque_Nm(dt_s) ** 2 * dt_s
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:
-        return KernelNoise(1, RAW_NORMAL, _params(self.std_torque_Nm(dt_s)), np.zeros(0))
+        return KernelNoise(1, RAW_NORMAL, _params(self.std_torque_Nm(dt_s)), _empty())
 
 
 @dataclass(frozen=True)
@@ -187,7 +196,7 @@ class MaxwellBoltzmannNoise(Noise):
             float(mode),
             self._literal_mean() if self.sign == "mean-removed" else 0.0,
         )
-        return KernelNoise(2, RAW_UNIFORM, p, np.zeros(0))
+        return KernelNoise(2, RAW_UNIFORM, p, _empty())
 
 
 GAS_SOURCES = ("run", "fit")
@@ -244,12 +253,14 @@ class GasNoise(Noise):
     def mean_torque_Nm(self) -> float:
         if self.sign == "mean-removed":
             return 0.0
-        return self.torque_scale_Nm * float(np.mean(self.table()))
+        return self.torque_scale_Nm * float(self.table().mean())
 
     def std_torque_Nm(self, dt_s: float) -> float:
-        return self.torque_scale_Nm * float(np.std(self.table()))
+        return self.torque_scale_Nm * float(self.table().std())
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:
+        import numpy as np
+
         u = self.table()
         offset = float(np.mean(u)) if self.sign == "mean-removed" else 0.0
         tab = self.torque_scale_Nm * (u - offset)
