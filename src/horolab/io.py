@@ -175,6 +175,9 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
         except Exception as exc:  # pyarrow raises several types for bad files
             raise HorolabError(f"{p}: not a readable Parquet file ({exc})") from None
         return {n: table.column(n).to_numpy() for n in table.column_names}
+    fast = _read_numeric_csv(p)
+    if fast is not None:
+        return fast
     try:
         with open(p, newline="", encoding="utf-8") as fh:
             rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
@@ -196,6 +199,56 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
         except IndexError:
             raise HorolabError(f"{p}: a row has fewer than {len(names)} fields") from None
         out[name] = _parse_column(col)
+    return out
+
+
+def _read_numeric_csv(p: Path) -> dict[str, np.ndarray] | None:
+    """A plain numeric CSV by pyarrow's parser (compiled, multithreaded: a 10⁶-row
+    period table in a fraction of a second), with the columns :func:`read_table`'s own
+    parser gives; None for anything else (comments, quotes, text, ragged rows, nothing
+    to read), which that parser then reads and, where wrong, describes."""
+    data = p.read_bytes()
+    if not data.strip() or b"#" in data or b'"' in data:
+        return None
+    try:
+        first = data.split(b"\n", 1)[0].decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    header = [h.strip() for h in first.strip().split(",")]
+    numeric_header = all(_is_number(h) for h in header)
+    if numeric_header:
+        names = ["value"] if len(header) == 1 else [f"column{i}" for i in range(len(header))]
+    else:
+        names = header
+    if len(set(names)) != len(names) or not all(names):
+        return None
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    try:
+        table = pacsv.read_csv(
+            pa.py_buffer(data),
+            read_options=pacsv.ReadOptions(
+                column_names=names, skip_rows=0 if numeric_header else 1
+            ),
+            convert_options=pacsv.ConvertOptions(
+                null_values=[""], strings_can_be_null=False, quoted_strings_can_be_null=False
+            ),
+        )
+    except (pa.ArrowInvalid, ValueError):
+        return None
+    out: dict[str, np.ndarray] = {}
+    for name in names:
+        col = table.column(name)
+        if pa.types.is_integer(col.type) and col.null_count == 0:
+            out[name] = col.to_numpy().astype(np.int64, copy=False)
+        elif pa.types.is_integer(col.type) or pa.types.is_floating(col.type):
+            out[name] = col.to_numpy(zero_copy_only=False).astype(np.float64, copy=False)
+        else:
+            return None
+    if table.num_rows == 0:
+        return None
     return out
 
 

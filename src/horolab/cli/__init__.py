@@ -25,6 +25,7 @@ SUBCOMMANDS = (
     "sweep",
     "reproduce",
     "report",
+    "warm_up",
 )
 
 

@@ -60,10 +60,13 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from ..compile_notice import notice
     from ..gas.fit import fit_bulk, fit_wall_hits
     from ..gas.params import GasParams, has_steady_state
     from ..gas.run import seed_from, simulate_gas
     from ..io import check_writable, sidecar_path, to_json, write_table
+
+    notice()  # a line while a kernel compiles (a first run), on a terminal
 
     params = GasParams(
         n_particles=args.particles,

@@ -44,8 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..compile_notice import notice
     from ..figures.base import Context
     from ..figures.run import reproduce
+
+    notice()  # a line while a kernel compiles (a first run), on a terminal
 
     if args.seed < 0:
         raise HorolabError(f"--seed {args.seed} must be >= 0")

@@ -34,8 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..compile_notice import notice
     from ..config import clock_from_config
     from ..simulate import simulate
+
+    notice()  # a line while a kernel compiles (a first run), on a terminal
 
     cfg = config_from_args(args)
     clock = clock_from_config(cfg)

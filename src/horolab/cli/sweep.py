@@ -71,8 +71,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..compile_notice import notice
     from ..sweep import DaskExecutor, LocalExecutor, available_cores, make_plan, sweep
     from ..sweep.store import check_outputs
+
+    notice()  # a line while a kernel compiles (a first run), on a terminal
 
     cfg = config_from_args(args)
     if args.workers is not None and args.workers < 1:
@@ -83,13 +86,29 @@ def run(args: argparse.Namespace) -> int:
         raise HorolabError(f"--repeats {args.repeats} must be >= 1")
     if args.batch is not None and args.batch < 1:
         raise HorolabError(f"--batch {args.batch} must be >= 1")
-    plan = make_plan(cfg, args.grids, args.periods, args.seed, args.repeats)  # fail early
-    if args.out:
-        check_outputs(args.out, args.force)
+    executor = None
+    if not args.scheduler:
+        runs, steps = _size(cfg, args)
+        if args.workers:
+            workers = min(args.workers, runs or args.workers)
+        else:
+            workers = _default_workers(runs, steps, available_cores())
+        if workers > 1:
+            # the worker processes start (and load the kernels) while the plan is built
+            executor = LocalExecutor(workers)
+            executor.start()
+    try:
+        make_plan(cfg, args.grids, args.periods, args.seed, args.repeats)  # fail early
+        if args.out:
+            check_outputs(args.out, args.force)
+    except BaseException:
+        if executor is not None:
+            executor.close()
+        raise
     if args.scheduler:
         executor = DaskExecutor(args.scheduler)
-    else:
-        executor = LocalExecutor(min(args.workers or available_cores(), len(plan.points)))
+    elif executor is None:
+        executor = LocalExecutor(1)
     try:
         result = sweep(
             cfg,
@@ -148,6 +167,39 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return 0
+
+
+#: a sweep of fewer clock-steps than this runs in this process (its ensembles use every
+#: core through numba's threads): starting worker processes would cost more than it
+#: saves
+IN_PROCESS_CLOCK_STEPS = 4e9
+
+
+def _size(cfg: dict, args: argparse.Namespace) -> tuple[int, float]:
+    """Runs and about the clock-steps of the sweep, from the grid's size before the plan
+    is built; (0, 0) where the grid or the configuration is bad (the plan says how)."""
+    from ..config import clock_from_config
+    from ..sweep.grid import parse_grid
+
+    try:
+        runs = args.repeats
+        for spec in args.grids:
+            runs *= len(parse_grid(spec).values)
+        clock = clock_from_config(cfg)
+    except HorolabError:
+        return 0, 0.0
+    period_steps = clock.pendulum.small_amplitude_period_s / clock.integration.dt_s
+    return runs, runs * (args.periods + clock.integration.transient_periods + 1) * period_steps
+
+
+def _default_workers(runs: int, steps: float, cores: int) -> int:
+    """Worker processes for a sweep without ``--workers``: one (this process) for a
+    small sweep or one that fits one ensemble, else one per core."""
+    from ..sweep.api import MAX_BATCH
+
+    if runs <= MAX_BATCH or cores <= 1 or steps < IN_PROCESS_CLOCK_STEPS:
+        return 1
+    return min(cores, runs)
 
 
 def _py(v):

@@ -1,5 +1,9 @@
 """The engine: numba kernels, the driver that feeds them noise, and a naive reference."""
 
-from .driver import RawRun, initial_state, run_clock
+from ._inline_cache import install as _install_inline_cache
+
+_install_inline_cache()  # before any kernel compiles (see the module)
+
+from .driver import RawRun, initial_state, run_clock  # noqa: E402
 
 __all__ = ["RawRun", "initial_state", "run_clock"]

@@ -40,19 +40,45 @@ class RawRun:
 
 def start_amplitude_rad(clock: Clock) -> float:
     """The amplitude the run starts from (at rest), rad."""
-    integ = clock.integration
-    if integ.start == "amplitude" or isinstance(clock.escapement, NoEscapement):
-        return float(integ.initial_amplitude_rad)
-    a = clock.predicted_amplitude_rad()
-    if a is not None and integ.start == "limit-cycle":
-        from .limit_cycle import limit_cycle_amplitude
+    return start_amplitudes_rad([clock])[0]
 
-        a = limit_cycle_amplitude(clock, a) or a
-    if a is None:
-        # no steady state: start just above the threshold, so the escapement gets to act
-        a = min(1.1 * clock.escapement.threshold_amplitude_rad(), 3.0)
-        a = max(a, float(integ.initial_amplitude_rad)) if a == 0.0 else a
-    return float(a)
+
+def start_amplitudes_rad(clocks: list[Clock]) -> list[float]:
+    """The amplitude each clock starts from (at rest), rad; the clocks that start on
+    their limit cycle search for it together (:mod:`horolab.engine.limit_cycle`)."""
+    guesses: list[float | None] = []
+    for clock in clocks:
+        integ = clock.integration
+        if integ.start == "amplitude" or isinstance(clock.escapement, NoEscapement):
+            guesses.append(None)
+        else:
+            guesses.append(clock.predicted_amplitude_rad())
+    search = [
+        i
+        for i, (c, g) in enumerate(zip(clocks, guesses, strict=True))
+        if g is not None and c.integration.start == "limit-cycle"
+    ]
+    found: dict[int, float | None] = {}
+    if search:
+        from .limit_cycle import limit_cycle_amplitudes
+
+        cycle = limit_cycle_amplitudes([clocks[i] for i in search], [guesses[i] for i in search])
+        found = dict(zip(search, cycle, strict=True))
+    out = []
+    for i, clock in enumerate(clocks):
+        integ = clock.integration
+        if integ.start == "amplitude" or isinstance(clock.escapement, NoEscapement):
+            out.append(float(integ.initial_amplitude_rad))
+            continue
+        a = guesses[i]
+        if i in found:
+            a = found[i] or a
+        if a is None:
+            # no steady state: start just above the threshold, so the escapement gets to act
+            a = min(1.1 * clock.escapement.threshold_amplitude_rad(), 3.0)
+            a = max(a, float(integ.initial_amplitude_rad)) if a == 0.0 else a
+        out.append(float(a))
+    return out
 
 
 def initial_state(clock: Clock, amplitude_rad: float) -> tuple[np.ndarray, np.ndarray]:

@@ -31,7 +31,7 @@ from .driver import (
     expected_duration_s,
     initial_state,
     kernel_args,
-    start_amplitude_rad,
+    start_amplitudes_rad,
 )
 from .kernel_events import integrate_chunk_events
 from .rng import seed_state
@@ -81,60 +81,58 @@ def _events_each(
             )
 
 
-def _parallel(serial):
-    """A prange version of ``serial``: one contiguous group of clocks per thread."""
-
-    @njit(cache=True, parallel=True, nogil=True)
-    def many(
-        groups,
-        active,
-        offset,
-        n_raw,
-        st,
-        ist,
-        raw,
-        k,
-        c,
-        inv_i,
-        gamma,
-        dt,
-        esc,
-        ncode,
-        npar,
-        table,
-        cross,
-        ticks,
-    ):
-        n = st.shape[0]
-        for g in prange(groups):
-            lo = g * n // groups
-            hi = (g + 1) * n // groups
-            serial(
-                active[lo:hi],
-                offset[lo:hi],
-                n_raw[lo:hi],
-                st[lo:hi],
-                ist[lo:hi],
-                raw[lo:hi],
-                k[lo:hi],
-                c[lo:hi],
-                inv_i[lo:hi],
-                gamma[lo:hi],
-                dt[lo:hi],
-                esc[lo:hi],
-                ncode,
-                npar[lo:hi],
-                table,
-                cross[lo:hi],
-                ticks[lo:hi],
-            )
-
-    return many
+@njit(cache=True, parallel=True, nogil=True)
+def _events_many(
+    groups,
+    active,
+    offset,
+    n_raw,
+    st,
+    ist,
+    raw,
+    k,
+    c,
+    inv_i,
+    gamma,
+    dt,
+    esc,
+    ncode,
+    npar,
+    table,
+    cross,
+    ticks,
+):
+    """:func:`_events_each` by prange: one contiguous group of clocks per thread."""
+    n = st.shape[0]
+    for g in prange(groups):
+        lo = g * n // groups
+        hi = (g + 1) * n // groups
+        _events_each(
+            active[lo:hi],
+            offset[lo:hi],
+            n_raw[lo:hi],
+            st[lo:hi],
+            ist[lo:hi],
+            raw[lo:hi],
+            k[lo:hi],
+            c[lo:hi],
+            inv_i[lo:hi],
+            gamma[lo:hi],
+            dt[lo:hi],
+            esc[lo:hi],
+            ncode,
+            npar[lo:hi],
+            table,
+            cross[lo:hi],
+            ticks[lo:hi],
+        )
 
 
 #: the event scheme over a group of clocks, and its parallel form. A single group runs
-#: the serial kernel directly: a parallel launch costs milliseconds here.
-EVENT_KERNELS = (_events_each, _parallel(_events_each))
+#: the serial kernel directly: a parallel launch costs milliseconds here. (Module-level
+#: functions both: a compiled function captured in a closure would change numba's
+#: cache key in every process, and the parallel form would compile in each.)
+EVENT_KERNELS = (_events_each, _events_many)
 
 
 def run_ensemble(
@@ -180,7 +178,7 @@ def run_ensemble(
 
 def _limits(clocks: list[Clock], need: np.ndarray) -> tuple[list[float], np.ndarray]:
     """Start amplitudes and the most steps each clock may take."""
-    a0 = [start_amplitude_rad(cl) for cl in clocks]
+    a0 = start_amplitudes_rad(clocks)
     max_steps = np.array(
         [
             int(

@@ -70,6 +70,9 @@ x86 tuning would otherwise stop at 256. Records go to ``cross[lane, cap, C_COLS]
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 from numba import literally, njit, prange
 
@@ -330,8 +333,8 @@ def _dynamics_pass(relay, code, c, width, S, odd, wide):
     literally(odd)
     literally(wide)
     prefer_wide_vectors()
-    if relay == 1:
-        return _dynamics_loop(1, c, width, S, odd, wide)
+    # (one call site: the relay passes its code as the literal 1; two calls, one
+    # under each branch of a test on ``relay``, would each inline the whole loop)
     return _dynamics_loop(code, c, width, S, odd, wide)
 
 
@@ -641,8 +644,6 @@ def _run(
     nc,
     nt,
 ):
-    if widths.shape[0] == 1 and widths[0] == 1:
-        return _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
     acc = np.empty(5)
     cap_c, cap_t = cross.shape[1], ticks.shape[1]
     done = 0
@@ -663,23 +664,31 @@ def _run(
             width = widths[c]
             # (the wide loop only for the relay, a constant here: the other forms,
             # rarer, redo their steps beyond 1 rad, and compile faster)
-            wide = relay == 1 and _swings_wide(c, width, S, (step0 + done) & 1)
+            wide = False
+            if relay == 1:
+                wide = _swings_wide(c, width, S, (step0 + done) & 1)
             for i in range(steps):
                 n = step0 + done + i
                 # the parity and the loop's width as literals in each branch: constant
                 # row offsets, and no select for sin α in the narrow loop
                 if (n & 1) == 0:
                     _noise_pass(ncode, raw_kind, 0, c, width, S, RS, table)
-                    if wide:
-                        hit = _dynamics_pass(relay, code, c, width, S, 0, True)
+                    if relay == 1:
+                        if wide:
+                            hit = _dynamics_pass(1, 1, c, width, S, 0, True)
+                        else:
+                            hit = _dynamics_pass(1, 1, c, width, S, 0, False)
                     else:
-                        hit = _dynamics_pass(relay, code, c, width, S, 0, False)
+                        hit = _dynamics_pass(0, code, c, width, S, 0, False)
                 else:
                     _noise_pass(ncode, raw_kind, 1, c, width, S, RS, table)
-                    if wide:
-                        hit = _dynamics_pass(relay, code, c, width, S, 1, True)
+                    if relay == 1:
+                        if wide:
+                            hit = _dynamics_pass(1, 1, c, width, S, 1, True)
+                        else:
+                            hit = _dynamics_pass(1, 1, c, width, S, 1, False)
                     else:
-                        hit = _dynamics_pass(relay, code, c, width, S, 1, False)
+                        hit = _dynamics_pass(0, code, c, width, S, 1, False)
                 if hit:
                     for j in range(width):
                         if S[ix(c, R_FLAG, j)] != 0.0:
@@ -688,10 +697,157 @@ def _run(
     return n_steps
 
 
-@njit(**_FLAGS)
+#: the raw numbers each noise code draws: none, normals, uniforms (Maxwell–Boltzmann,
+#: gas table)
+RAW_OF_NOISE = (0, 1, 2, 2)
+_NOISE_NAMES = ("quiet", "white", "mb", "gas")
+
+
+@dataclass(frozen=True)
+class Kernels:
+    """The compiled kernels of one variant (the relay or the other escapement forms, and
+    one noise code): :func:`integrate_lanes` and :func:`integrate_groups` pick them.
+
+    Each variant is compiled on its first use only (and cached on disk), with its
+    escapement family and noise kind as constants: a command compiles the variants it
+    runs, not all of them.
+    """
+
+    one: Any  # a single clock: the scalar loop
+    lanes: Any  # chunks of lanes, one thread
+    groups: Any  # groups of chunks, one per thread (prange)
+
+
+_KERNELS: dict[tuple[bool, int], Kernels] = {}
+
+
+def variants() -> list[tuple[bool, int]]:
+    """Every (relay, noise code) a run may need (``horolab warm-up`` compiles them all)."""
+    return [(relay, ncode) for relay in (True, False) for ncode in range(len(RAW_OF_NOISE))]
+
+
+def kernels(code: int, ncode: int) -> Kernels:
+    """The kernels for escapement code ``code`` and noise code ``ncode``, made on first use."""
+    relay = int(code) == 1
+    key = (relay, int(ncode))
+    k = _KERNELS.get(key)
+    if k is None:
+        k = _KERNELS[key] = _make_kernels(relay, int(ncode))
+    return k
+
+
+def _named(f, name: str):
+    # a name of its own per variant: numba's cache keeps one index file per name
+    f.__name__ = f.__qualname__ = name
+    return f
+
+
+def _make_kernels(relay: bool, ncode: int) -> Kernels:
+    raw_kind = RAW_OF_NOISE[ncode]
+    tag = f"{'relay' if relay else 'forms'}_{_NOISE_NAMES[ncode]}"
+    # the escapement family, the noise code and its raw kind are constants of each
+    # closure (free variables), so numba prunes the branches of the other variants
+    if relay:
+
+        def one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+            prefer_wide_vectors()
+            return _run_one(1, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
+
+        def lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+            prefer_wide_vectors()
+            return _run(
+                1,
+                1,
+                ncode,
+                raw_kind,
+                widths,
+                c_lo,
+                c_hi,
+                step0,
+                n_steps,
+                S,
+                RS,
+                table,
+                cross,
+                ticks,
+                nc,
+                nt,
+            )
+
+    else:
+
+        def one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+            prefer_wide_vectors()
+            return _run_one(
+                code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt
+            )
+
+        def lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+            prefer_wide_vectors()
+            return _run(
+                0,
+                code,
+                ncode,
+                raw_kind,
+                widths,
+                c_lo,
+                c_hi,
+                step0,
+                n_steps,
+                S,
+                RS,
+                table,
+                cross,
+                ticks,
+                nc,
+                nt,
+            )
+
+    one_k = njit(**_FLAGS)(_named(one, f"one_{tag}"))
+    lanes_k = njit(**_FLAGS)(_named(lanes, f"lanes_{tag}"))
+
+    # (the groups inline the lanes' loop nest rather than call ``lanes_k``: a compiled
+    # function in a closure would change numba's cache key in every process)
+    if relay:
+
+        def groups(
+            bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt
+        ):
+            prefer_wide_vectors()
+            for g in prange(bounds.shape[0] - 1):
+                if active[g]:
+                    steps[g] += _run(
+                        1, 1, ncode, raw_kind, widths, bounds[g], bounds[g + 1], steps[g],
+                        n_steps, S, RS, table, cross, ticks, nc, nt,
+                    )  # fmt: skip
+
+    else:
+
+        def groups(
+            bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt
+        ):
+            prefer_wide_vectors()
+            for g in prange(bounds.shape[0] - 1):
+                if active[g]:
+                    steps[g] += _run(
+                        0, code, ncode, raw_kind, widths, bounds[g], bounds[g + 1], steps[g],
+                        n_steps, S, RS, table, cross, ticks, nc, nt,
+                    )  # fmt: skip
+
+    groups_k = njit(cache=True, nogil=True, parallel=True, error_model="numpy")(
+        _named(groups, f"groups_{tag}")
+    )
+    return Kernels(one_k, lanes_k, groups_k)
+
+
+def _check_raw(ncode: int, raw_kind: int) -> None:
+    if RAW_OF_NOISE[ncode] != raw_kind:
+        raise ValueError(f"noise code {ncode} draws raw kind {RAW_OF_NOISE[ncode]}, not {raw_kind}")
+
+
 def integrate_lanes(
     code, ncode, raw_kind, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
-):
+) -> int:
     """Advance the lanes of chunks ``c_lo:c_hi`` (``widths[c]`` lanes in chunk c) by ``n_steps``
     steps from step ``step0``; return the steps done.
 
@@ -703,50 +859,18 @@ def integrate_lanes(
     ``raw_kind``: 0 none, 1 normals, 2 uniforms (``ncode``, the noise code, says what
     they become; ``table`` has at least one entry). ``step0`` is the lanes' step
     count, the same for all of them (its parity picks the state set).
+
+    The relay (code 1, the paper's escapement) has kernels of its own with the code a
+    constant; the other forms share one per noise code (:func:`kernels`). A single
+    clock (one chunk of one lane) runs the scalar loop :func:`_run_one`.
     """
-    prefer_wide_vectors()
-    # the relay (code 1, the paper's escapement) gets a loop nest of its own with the
-    # code a constant; the other forms share one
-    if code == 1:
-        return _run(
-            1,
-            1,
-            ncode,
-            raw_kind,
-            widths,
-            c_lo,
-            c_hi,
-            step0,
-            n_steps,
-            S,
-            RS,
-            table,
-            cross,
-            ticks,
-            nc,
-            nt,
-        )
-    return _run(
-        0,
-        code,
-        ncode,
-        raw_kind,
-        widths,
-        c_lo,
-        c_hi,
-        step0,
-        n_steps,
-        S,
-        RS,
-        table,
-        cross,
-        ticks,
-        nc,
-        nt,
-    )
+    _check_raw(ncode, raw_kind)
+    k = kernels(code, ncode)
+    if widths.shape[0] == 1 and widths[0] == 1:
+        return k.one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
+    return k.lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
 
 
-@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def integrate_groups(
     bounds,
     active,
@@ -763,25 +887,10 @@ def integrate_groups(
     ticks,
     nc,
     nt,
-):
+) -> None:
     """:func:`integrate_lanes` for each active group of chunks ``bounds[g]:bounds[g+1]``,
     one group per thread; ``steps[g]`` (the group's step count) is advanced."""
-    for g in prange(bounds.shape[0] - 1):
-        if active[g]:
-            steps[g] += integrate_lanes(
-                code,
-                ncode,
-                raw_kind,
-                widths,
-                bounds[g],
-                bounds[g + 1],
-                steps[g],
-                n_steps,
-                S,
-                RS,
-                table,
-                cross,
-                ticks,
-                nc,
-                nt,
-            )
+    _check_raw(ncode, raw_kind)
+    kernels(code, ncode).groups(
+        bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt
+    )

@@ -64,6 +64,7 @@ class LocalExecutor:
         self.workers = workers
         self.context = context
         self._pool: cf.ProcessPoolExecutor | None = None
+        self._starting: list[cf.Future] = []
 
     def __repr__(self) -> str:
         return f"LocalExecutor(workers={self.workers})"
@@ -104,6 +105,16 @@ class LocalExecutor:
             for fut in pending:
                 fut.cancel()
 
+    def start(self) -> None:
+        """Start the worker processes now and load the compiled kernels in them, without
+        waiting: the caller goes on (builds the plan) while they start."""
+        if self.workers == 1 or self._starting:
+            return
+        from .worker import warm_up
+
+        pool = self._get_pool()
+        self._starting = [pool.submit(warm_up, 0.2) for _ in range(self.workers)]
+
     def warm_up(self) -> list[int]:
         """Start every worker and load the compiled kernels in it; their process ids."""
         from .worker import warm_up
@@ -119,6 +130,7 @@ class LocalExecutor:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        self._starting = []
 
     def __enter__(self) -> LocalExecutor:
         return self

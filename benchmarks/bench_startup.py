@@ -1,0 +1,194 @@
+"""What a person meets first: start-up, the first (cold) run, fixed overheads, analyze.
+
+Every figure is a whole ``horolab`` process (``python -m horolab``), timed from outside
+as a person would time it, beside a baseline measured in the same run:
+
+* start-up: ``--help`` of the command and of each subcommand, against the bare
+  interpreter and against importing what the commands need (numpy, scipy, numba,
+  matplotlib);
+* cold start: the first ``horolab simulate --preset fig5 --periods 200`` on a copy of
+  the sources with no compiled kernels (``make clean-cache``), against the same command
+  warm; set ``HOROLAB_BENCH_COLD=0`` to skip it (it takes minutes of one core);
+* fixed overheads: ``horolab sweep`` of 64 points × 10 periods, warm, against the
+  integration of the same clocks in one call of the lane kernel;
+* ``horolab analyze`` of a 10⁶-row period table (CSV), end to end, against reading it.
+
+The machine's vector width is what numba's LLVM targets on this host.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SRC = ROOT / "src"
+REPEATS = 5
+COMMANDS = ("simulate", "analyze", "listen", "synth-audio", "gas", "sweep", "reproduce", "report")
+SWEEP = ["sweep", "--preset", "fig5", "--grid", "escapement.torque_Nm=0.002:0.006:64"]
+
+
+def vector_width() -> str:
+    """The widest vector instructions numba's LLVM may use on this host."""
+    from llvmlite import binding
+
+    try:
+        features = binding.get_host_cpu_features()
+        name = binding.get_host_cpu_name()
+    except RuntimeError:
+        return "unknown"
+    if features.get("avx512f", False):
+        return f"AVX-512 (512-bit, 8 doubles; LLVM CPU {name})"
+    if features.get("avx2", False):
+        return f"AVX2 (256-bit, 4 doubles; LLVM CPU {name})"
+    return f"SSE/other (LLVM CPU {name})"
+
+
+def _env(src: Path = SRC, **extra: str) -> dict[str, str]:
+    env = dict(os.environ, PYTHONPATH=str(src), **extra)
+    return env
+
+
+def _time(argv: list[str], env: dict[str, str], repeats: int = REPEATS, cwd=None) -> float:
+    """Best wall time of ``repeats`` runs of a process (s)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run(argv, env=env, cwd=cwd, check=True, capture_output=True)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _horolab(*args: str) -> list[str]:
+    return [sys.executable, "-m", "horolab", *args]
+
+
+def startup() -> dict:
+    env = _env()
+    rows = [
+        {
+            "what": "python -c pass (the interpreter)",
+            "s": _time([sys.executable, "-c", "pass"], env),
+        },
+        {
+            "what": "import numpy, scipy.stats, numba, matplotlib.pyplot (eager imports)",
+            "s": _time(
+                [sys.executable, "-c", "import numpy, scipy.stats, numba, matplotlib.pyplot"], env
+            ),
+        },
+        {"what": "horolab --help", "s": _time(_horolab("--help"), env)},
+    ]
+    for cmd in COMMANDS:
+        rows.append({"what": f"horolab {cmd} --help", "s": _time(_horolab(cmd, "--help"), env)})
+    return {
+        "title": "Start-up (best of 5 processes; target ≤ 0.3 s)",
+        "rows": rows,
+        "notes": "A command imports numpy, scipy, numba and matplotlib only in its run "
+        "function, so building the parser (``--help``) loads none of them.",
+    }
+
+
+def cold_start() -> dict | None:
+    if os.environ.get("HOROLAB_BENCH_COLD", "1") == "0":
+        return None
+    argv = _horolab("simulate", "--preset", "fig5", "--periods", "200", "--seed", "1")
+    with tempfile.TemporaryDirectory() as tmp:
+        src = Path(tmp) / "src"
+        shutil.copytree(SRC, src, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+        env = _env(src)
+        cold = _time(argv, env, repeats=1)
+        warm = _time(argv, env, repeats=3)
+    return {
+        "title": "Cold start: the first `horolab simulate --preset fig5 --periods 200`",
+        "rows": [
+            {"run": "cold (no compiled kernels: the first run on a machine)", "s": cold},
+            {"run": "warm (kernels loaded from numba's cache)", "s": warm},
+        ],
+        "notes": "Target: the cold run within 30 s on a 2-core machine. It compiles the "
+        "variants this command uses only: the single-clock loop for the relay with white "
+        "noise, and the event scheme of the limit-cycle search.",
+    }
+
+
+def sweep_overhead() -> dict:
+    import numpy as np
+
+    from horolab import clock_from_config, load_preset
+    from horolab.config import apply_set
+    from horolab.simulate import simulate_ensemble
+
+    env = _env()
+    argv = _horolab(*SWEEP, "--periods", "10", "--seed", "1", "--json")
+    _time(argv, env, repeats=1)  # kernels compiled and cached
+    wall = _time(argv, env, repeats=3)
+    # the integration alone: the same 64 clocks as one ensemble, in this process
+    cfg = load_preset("fig5")
+    clocks = []
+    for t in np.linspace(0.002, 0.006, 64):
+        c = apply_set(cfg, f"escapement.torque_Nm={t!r}")
+        clocks.append(clock_from_config(c))
+    simulate_ensemble(clocks, periods=10, seeds=list(range(64)), progress=False)
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        simulate_ensemble(clocks, periods=10, seeds=list(range(64)), progress=False)
+        best = min(best, time.perf_counter() - t0)
+    return {
+        "title": "Fixed overheads: `horolab sweep` of 64 points × 10 periods (warm)",
+        "rows": [
+            {"run": "horolab sweep, whole process (best of 3; target ≤ 2 s)", "s": wall},
+            {"run": "simulate_ensemble of the 64 clocks in-process (set-up included)", "s": best},
+        ],
+        "notes": "The sweep's limit-cycle searches run on the raw event kernel, all of a "
+        "batch's clocks together.",
+    }
+
+
+def analyze_1e6() -> dict:
+    import numpy as np
+
+    rng = np.random.default_rng(1)
+    n = 1_000_000
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "periods.csv"
+        per = 2.0 + 1e-5 * rng.standard_normal(n)
+        start = np.concatenate([[0.0], np.cumsum(per)[:-1]])
+        lines = ["start_s,period_s"] + [
+            f"{a!r},{b!r}" for a, b in zip(start.tolist(), per.tolist(), strict=True)
+        ]
+        path.write_text("\n".join(lines) + "\n")
+        env = _env()
+        wall = _time(_horolab("analyze", str(path)), env, repeats=1)
+        read = _time(
+            [sys.executable, "-c", f"from horolab.io import read_table; read_table({str(path)!r})"],
+            env,
+            repeats=1,
+        )
+    return {
+        "title": "`horolab analyze` of a 10⁶-row period table (CSV), end to end",
+        "rows": [
+            {"run": "horolab analyze (process start included; target ≤ 3 s)", "s": wall},
+            {"run": "read_table of the same file alone (process start included)", "s": read},
+        ],
+    }
+
+
+def run() -> list[dict]:
+    sections = [
+        {
+            "title": "Machine",
+            "rows": [{"vector width": vector_width(), "cores": os.cpu_count()}],
+        },
+        startup(),
+    ]
+    cold = cold_start()
+    if cold is not None:
+        sections.append(cold)
+    sections.append(sweep_overhead())
+    sections.append(analyze_1e6())
+    return sections

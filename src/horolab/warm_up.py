@@ -1,0 +1,102 @@
+"""Compile every numba kernel once (``horolab warm-up``): for a cluster image, or before
+a demo.
+
+numba compiles each kernel variant on its first use and caches it beside the source
+(``__pycache__``); a later process loads it in milliseconds. Each step here is a tiny
+run that makes one group of variants compile (or load):
+
+* the event scheme (RK4 with events), serial and parallel, which also finds limit
+  cycles;
+* the fixed scheme's lane kernel for each escapement family (the relay, the other
+  forms) and noise kind: the single-clock loop, the vector lanes and their parallel
+  groups;
+* the Appendix A gas.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+#: (label, escapement config, noise config) of the fixed-scheme variants
+_FAMILIES = (
+    ("grasshopper relay", {"kind": "grasshopper", "torque_Nm": 0.002, "alpha_r_rad": 0.05}),
+    ("other escapement forms", {"kind": "chronometer", "torque_Nm": 0.005}),
+)
+_NOISES = (
+    ("no noise", {"kind": "none"}),
+    ("white noise", {"kind": "white", "std_Nm": 1e-3}),
+    ("Maxwell-Boltzmann noise", {"kind": "maxwell-boltzmann"}),
+    ("gas noise", {"kind": "gas", "samples": 200, "torque_scale_Nm": 1e-3}),
+)
+#: clocks of the ensemble runs: two chunks, so each thread gets a group
+_ENSEMBLE = 16
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of the warm-up: what it compiles, and the tiny run that does it."""
+
+    label: str
+    run: Callable[[], None]
+
+
+def _config(escapement: dict, noise: dict, scheme: str = "fixed") -> dict:
+    return {
+        "pendulum": {"quality_factor": 100.0},
+        "escapement": dict(escapement),
+        "noise": dict(noise),
+        "integration": {
+            "dt_s": 1e-3 if scheme == "rk4-events" else 2e-4,
+            "scheme": scheme,
+            "transient_periods": 0,
+            "start": "amplitude",
+            "initial_amplitude_rad": 0.3,
+        },
+    }
+
+
+def _runs(cfg: dict, sizes: tuple[int, ...] = (1, _ENSEMBLE)) -> None:
+    from .config import clock_from_config
+    from .simulate import simulate_ensemble
+
+    clock = clock_from_config(cfg)
+    for n in sizes:
+        simulate_ensemble([clock] * n, periods=2, seeds=list(range(n)), progress=False)
+
+
+def _events() -> None:
+    from .config import clock_from_config
+    from .engine.limit_cycle import limit_cycle_amplitude
+
+    cfg = _config(_FAMILIES[0][1], _NOISES[1][1], "rk4-events")
+    _runs(cfg, (1, 2))
+    clock = clock_from_config(cfg)
+    limit_cycle_amplitude(clock, 0.3)
+
+
+def _gas() -> None:
+    from .gas import GasParams, simulate_gas
+
+    simulate_gas(GasParams(steps=2000), seed=0, progress=False)
+
+
+def steps() -> list[Step]:
+    """The warm-up's steps, in order."""
+    out = [Step("event scheme (RK4 with events) and the limit-cycle search", _events)]
+    out.append(Step("Appendix A gas", _gas))
+    for fam, esc in _FAMILIES:
+        for noise_label, noise in _NOISES:
+            cfg = _config(esc, noise)
+            out.append(Step(f"fixed scheme, {fam}, {noise_label}", lambda cfg=cfg: _runs(cfg)))
+    return out
+
+
+def warm_up() -> Iterator[tuple[int, int, str, float]]:
+    """Run every step; yields (step number from 1, steps, label, seconds) after each."""
+    todo = steps()
+    for i, step in enumerate(todo, 1):
+        t0 = time.perf_counter()
+        step.run()
+        yield i, len(todo), step.label, time.perf_counter() - t0
