@@ -164,9 +164,7 @@ def test_fit_twins_identical_on_dask_and_local_processes(base, pool, dask_addres
     from horolab.config import clock_from_config
     from horolab.fit import fit, linear_period_model
 
-    periods = linear_period_model(clock_from_config(base)).simulate(
-        120, np.random.default_rng(3)
-    )
+    periods = linear_period_model(clock_from_config(base)).simulate(120, np.random.default_rng(3))
     kw = {"seed": 5, "twins": 4, "steps": 20, "batches": 2}
     here = fit(periods, base, **kw)
     with DaskExecutor(dask_address) as ex:

@@ -11,7 +11,6 @@ import copy
 import dataclasses
 import json
 import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +18,7 @@ from .errors import HorolabError
 from .model import Clock, Environment, Integration, Pendulum
 from .model.escapements import ESCAPEMENTS
 from .model.noise import NOISES
+from .presets import preset_names, preset_text
 
 #: Sections without a kind, and their classes.
 PLAIN_SECTIONS: dict[str, type] = {
@@ -111,18 +111,12 @@ def clock_to_config(clock: Clock) -> dict[str, Any]:
     return out
 
 
-def preset_names() -> list[str]:
-    """Names of the built-in presets."""
-    files = resources.files("horolab") / "presets"
-    return sorted(p.name[: -len(".toml")] for p in files.iterdir() if p.name.endswith(".toml"))
-
-
 def load_preset(name: str) -> dict[str, Any]:
     """The configuration dict of a built-in preset."""
     names = preset_names()
     if name not in names:
         raise HorolabError(f"preset {name!r} does not exist; presets: {', '.join(names)}")
-    text = (resources.files("horolab") / "presets" / f"{name}.toml").read_text("utf-8")
+    text = preset_text(name)
     return _strip_notes(tomllib.loads(text))
 
 

@@ -26,6 +26,7 @@ SUBCOMMANDS = (
     "reproduce",
     "report",
     "fit",
+    "warm_up",
 )
 
 

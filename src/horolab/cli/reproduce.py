@@ -63,8 +63,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..compile_notice import notice
     from ..figures.base import Context
     from ..figures.run import reproduce
+
+    notice()  # a line while a kernel compiles (a first run), on a terminal
 
     check_seed(args.seed)
     check_output_dir(args.out, "--out")
