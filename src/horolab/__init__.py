@@ -31,10 +31,15 @@ _LAZY = {
         "model",
     ),
     **dict.fromkeys(("SimulationResult", "simulate"), "simulate"),
+    "FitResult": "fit",
 }
 
 
 def __getattr__(name: str):
+    if name == "fit":  # the subpackage, callable as the function (horolab.fit(...))
+        import importlib
+
+        return importlib.import_module(".fit", __name__)
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'horolab' has no attribute {name!r}")
@@ -46,7 +51,7 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(globals()) | set(_LAZY) | {"fit"})
 
 
 class _Package(types.ModuleType):
@@ -67,6 +72,7 @@ __all__ = [
     "ChronometerEscapement",
     "Clock",
     "Environment",
+    "FitResult",
     "GasNoise",
     "GrasshopperEscapement",
     "Integration",
@@ -80,6 +86,7 @@ __all__ = [
     "apply_set",
     "clock_from_config",
     "clock_to_config",
+    "fit",
     "load_preset",
     "simulate",
 ]

@@ -109,6 +109,7 @@ def load_measured(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..compile_notice import notice
     from ..config import config_to_toml
     from ..fit import fit
     from ..fit.api import check_periods
@@ -117,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
     from ..io import atomic_write_text, check_output, to_json
 
     _check_args(args)
+    notice()  # a line while a kernel compiles (a first run), on a terminal
     cfg = config_from_args(args)
     free_parameters(cfg, args.free or None)  # every key and range checked before the work
     if args.out:
