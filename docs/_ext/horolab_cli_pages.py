@@ -87,7 +87,7 @@ def generate(app) -> None:
         "",
         "| command | what it does |",
         "|---|---|",
-        *[f"| [`horolab {n}`](cli-{n}) | {h} |" for n, h in cmds],
+        *[f"| {{ref}}`horolab {n} <cli-{n}>` | {h} |" for n, h in cmds],
         "",
         "```{toctree}",
         ":hidden:",
@@ -104,6 +104,31 @@ def cmds_names(cmds: list[tuple[str, str]]) -> list[str]:
     return [n for n, _ in cmds]
 
 
+#: What ``make demo`` runs; its output is shown on the getting-started page.
+DEMO = ("simulate", "--preset", "fig5", "--periods", "200", "--seed", "1")
+
+
+def run_demo(app) -> None:
+    """Run the demo command and keep its output for the getting-started page."""
+    import subprocess
+    import sys
+
+    out = Path(app.srcdir) / "_generated"
+    out.mkdir(exist_ok=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "horolab", *DEMO], capture_output=True, text=True, check=False
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"horolab {' '.join(DEMO)} exited {done.returncode}: {done.stderr}")
+    text = f"$ horolab {' '.join(DEMO)}\n{done.stdout}"
+    _write_if_changed(out / "demo.txt", text)
+    help_text = subprocess.run(
+        [sys.executable, "-m", "horolab", "--help"], capture_output=True, text=True, check=True
+    ).stdout
+    _write_if_changed(out / "help.txt", f"$ horolab --help\n{help_text}")
+
+
 def setup(app):
     app.connect("builder-inited", generate)
+    app.connect("builder-inited", run_demo)
     return {"parallel_read_safe": True, "version": "1"}

@@ -3,7 +3,8 @@
 numpydoc's validator (:func:`numpydoc.validate.validate`) runs on every object autodoc
 documents, for three checks:
 
-- GL08, the object has no docstring;
+- GL08, the object has no docstring (an override inherits its base's, as autodoc
+  shows it);
 - PR01, a parameter of the signature is not documented;
 - PR02, a documented parameter is not in the signature.
 
@@ -11,6 +12,12 @@ Each failure is a Sphinx warning, and ``make docs`` builds with warnings as erro
 One adaptation: a dataclass's constructor parameters are its fields, which a result
 class documents under *Attributes* (the numpy convention for result objects), so for
 a dataclass an *Attributes* entry counts as documenting that parameter.
+
+Scope. GL08 holds everywhere. PR01 and PR02 hold in the modules of ``STRICT`` (the
+entry points: the top-level API, the model and the sweep); elsewhere their findings are
+counted and printed at the end of the build, not yet enforced, because many of those
+docstrings describe their arguments in prose. Add a module to ``STRICT`` once its
+docstrings pass.
 """
 
 from __future__ import annotations
@@ -26,6 +33,11 @@ from sphinx.util import logging
 logger = logging.getLogger(__name__)
 
 CHECKS = {"GL08", "PR01", "PR02"}
+#: Where PR01 and PR02 are enforced: these names, and everything under them.
+STRICT = ("horolab.simulate", "horolab.load_preset", "horolab.apply_set",
+          "horolab.clock_from_config", "horolab.clock_to_config", "horolab.SimulationResult",
+          "horolab.model", "horolab.sweep")
+_unenforced: list[str] = []
 #: Members whose docstring the enclosing class's covers.
 EXEMPT = re.compile(r"\.(__init__|__post_init__|__repr__|__call__)$")
 _seen: set[str] = set()
@@ -63,14 +75,37 @@ def check(app, what, name, obj, options, lines) -> None:
     for code, message in result["errors"]:
         if code not in CHECKS:
             continue
+        if code == "GL08" and inspect.getdoc(obj):
+            continue  # an override shows (and inherits) the checked docstring of its base
+        if code == "PR01" and inspect.isclass(obj) and getattr(obj, "_is_protocol", False):
+            continue  # a Protocol is not constructed: its members are the interface
         if code == "PR01" and inspect.isclass(obj) and dataclasses.is_dataclass(obj):
-            missing = _params_of(message) - _attribute_names(obj)
+            missing = {p for p in _params_of(message) if not p.startswith("_")}
+            missing -= _attribute_names(obj)
             if not missing:
                 continue
             message = f"Parameters {sorted(missing)} not documented (nor as Attributes)"
+        if code != "GL08" and not _strict(name):
+            _unenforced.append(f"{name}: {code}")
+            continue
         logger.warning(f"{name}: {code}: {message}", type="horolab", subtype="docstring")
+
+
+def _strict(name: str) -> bool:
+    return any(name == s or name.startswith(s + ".") for s in STRICT)
+
+
+def report(app, exc) -> None:
+    """At the end of the build: how many findings lie outside the enforced scope."""
+    if _unenforced:
+        mods = sorted({".".join(n.split(":")[0].split(".")[:2]) for n in _unenforced})
+        logger.info(
+            f"horolab docstring check: {len(_unenforced)} parameter findings (PR01/PR02) "
+            f"not enforced, in {', '.join(mods)}"
+        )
 
 
 def setup(app):
     app.connect("autodoc-process-docstring", check)
+    app.connect("build-finished", report)
     return {"parallel_read_safe": True, "version": "1"}

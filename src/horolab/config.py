@@ -70,7 +70,20 @@ def _build(section: str, cls: type, values: dict[str, Any]) -> Any:
 
 
 def clock_from_config(config: dict[str, Any]) -> Clock:
-    """Build and validate a :class:`Clock` from a configuration dict."""
+    """Build and validate a :class:`Clock` from a configuration dict.
+
+    Parameters
+    ----------
+    config : dict
+        TOML-shaped sections (``pendulum``, ``escapement``, ``noise``, ``integration``,
+        ``environment``), SI units; missing sections and keys take their defaults.
+
+    Returns
+    -------
+    Clock
+        The validated model; a bad section, key or value raises
+        :class:`~horolab.errors.HorolabError` naming it.
+    """
     if not isinstance(config, dict):
         raise HorolabError("a configuration must be a table of sections")
     unknown = [s for s in config if s not in SECTIONS]
@@ -95,7 +108,18 @@ def clock_from_config(config: dict[str, Any]) -> Clock:
 
 
 def clock_to_config(clock: Clock) -> dict[str, Any]:
-    """The full configuration dict of ``clock`` (every field, None values left out)."""
+    """The full configuration dict of ``clock`` (every field, None values left out).
+
+    Parameters
+    ----------
+    clock : Clock
+        The model.
+
+    Returns
+    -------
+    dict
+        Sections as :func:`clock_from_config` takes them (the two round-trip).
+    """
     out: dict[str, Any] = {}
     for section in SECTIONS:
         obj = getattr(clock, section)
@@ -117,7 +141,18 @@ def preset_names() -> list[str]:
 
 
 def load_preset(name: str) -> dict[str, Any]:
-    """The configuration dict of a built-in preset."""
+    """The configuration dict of a built-in preset.
+
+    Parameters
+    ----------
+    name : str
+        ``"fig5"`` or ``"lego"`` (the files in ``horolab/presets``).
+
+    Returns
+    -------
+    dict
+        The preset's sections, without its notes.
+    """
     names = preset_names()
     if name not in names:
         raise HorolabError(f"preset {name!r} does not exist; presets: {', '.join(names)}")
@@ -160,6 +195,19 @@ def apply_set(config: dict[str, Any], assignment: str) -> dict[str, Any]:
 
     Setting a section's ``kind`` drops the keys that only the old kind had; a key
     that no kind of that section has is an error.
+
+    Parameters
+    ----------
+    config : dict
+        A configuration (not modified).
+    assignment : str
+        ``"section.key=value"``, as ``--set`` takes it; the value is parsed as TOML
+        (a number, ``true``, a quoted or bare string).
+
+    Returns
+    -------
+    dict
+        The new configuration.
     """
     if "=" not in assignment or "." not in assignment.split("=", 1)[0]:
         raise HorolabError(f"--set {assignment!r}: expected section.key=value")

@@ -51,6 +51,7 @@ class SimulationResult:
     periods : per-period table (see :data:`PERIOD_COLUMNS`), transient removed.
     ticks : tick table, ``time_s`` and ``side`` (+1 / −1), transient removed.
     summary : the numbers that describe the run (see :func:`summarize`).
+    raw : the kernel's records (crossings, ticks, final state), transient included.
     """
 
     clock: Clock
@@ -61,7 +62,19 @@ class SimulationResult:
     raw: RawRun = field(repr=False)
 
     def metadata(self, command: str | None = None) -> dict[str, Any]:
-        """Everything needed to repeat the run: version, seed, full configuration, summary."""
+        """Everything needed to repeat the run: version, seed, full configuration, summary.
+
+        Parameters
+        ----------
+        command : str, optional
+            The command line that made the run, recorded as ``command``.
+
+        Returns
+        -------
+        dict
+            JSON-ready: ``horolab_version``, ``seed``, ``config``, ``summary`` and, when
+            given, ``command``.
+        """
         meta: dict[str, Any] = {
             "horolab_version": __version__,
             "seed": self.seed,

@@ -66,7 +66,13 @@ class Integration:
 
 @dataclass(frozen=True)
 class Environment:
-    """Where the clock runs. ``temperature_K``: the environment that takes the heat, K."""
+    """Where the clock runs.
+
+    Attributes
+    ----------
+    temperature_K : float
+        Temperature of the environment that takes the heat, K (the entropy's T).
+    """
 
     temperature_K: float = 300.0
 
@@ -76,7 +82,20 @@ class Environment:
 
 @dataclass(frozen=True)
 class Clock:
-    """A complete clock model (Eq. 1 of the paper)."""
+    """A complete clock model (Eq. 1 of the paper).
+
+    Attributes
+    ----------
+    pendulum : Pendulum
+    escapement : Escapement
+        A :class:`GrasshopperEscapement`, :class:`ChronometerEscapement` or
+        :class:`NoEscapement`.
+    noise : Noise
+        :class:`NoNoise`, :class:`WhiteNoise`, :class:`MaxwellBoltzmannNoise` or
+        :class:`GasNoise`.
+    integration : Integration
+    environment : Environment
+    """
 
     pendulum: Pendulum = field(default_factory=Pendulum)
     escapement: Escapement = field(default_factory=GrasshopperEscapement)

@@ -42,7 +42,13 @@ class Escapement:
         raise NotImplementedError
 
     def energy_per_cycle_J(self, amplitude_rad: float) -> float:
-        """Work done on a noiseless pendulum of amplitude A in one period, J."""
+        """Work done on a noiseless pendulum of amplitude A in one period, J.
+
+        Parameters
+        ----------
+        amplitude_rad : float
+            A, rad.
+        """
         raise NotImplementedError
 
     def threshold_amplitude_rad(self) -> float:
@@ -126,7 +132,7 @@ class ChronometerEscapement(Escapement):
     Parameters
     ----------
     torque_Nm : torque of the impulse, along the motion, N m.
-    half_width_rad : the impulse acts while |α| < half_width_rad, rad.
+    half_width_rad : the impulse acts while ``|α| < half_width_rad``, rad.
     swings : ``"one"`` (default, a real detent chronometer: impulse only while α' > 0)
         or ``"both"``.
     """

@@ -56,7 +56,13 @@ class Noise:
         return 0.0
 
     def std_torque_Nm(self, dt_s: float) -> float:
-        """Standard deviation of the per-step torque at step Δt, N m."""
+        """Standard deviation of the per-step torque at step Δt, N m.
+
+        Parameters
+        ----------
+        dt_s : float
+            The integration step Δt, s.
+        """
         return 0.0
 
 
@@ -105,7 +111,13 @@ class WhiteNoise(Noise):
         return math.sqrt(float(self.intensity_N2m2s) / dt_s)
 
     def intensity(self, dt_s: float) -> float:
-        """q = σ²·Δt, N² m² s."""
+        """q = σ²·Δt, N² m² s.
+
+        Parameters
+        ----------
+        dt_s : float
+            The integration step Δt, s.
+        """
         return self.std_torque_Nm(dt_s) ** 2 * dt_s
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:

@@ -9,7 +9,17 @@ from ._validate import positive
 
 
 def agm(a: float, b: float) -> float:
-    """Arithmetic–geometric mean of ``a`` and ``b`` (quadratically convergent)."""
+    """Arithmetic–geometric mean of ``a`` and ``b`` (quadratically convergent).
+
+    Parameters
+    ----------
+    a, b : float
+        Positive numbers.
+
+    Returns
+    -------
+    float
+    """
     for _ in range(64):
         if abs(a - b) <= 1e-16 * abs(a):
             break
@@ -99,13 +109,25 @@ class Pendulum:
         return 2.0 * math.pi / self.omega0
 
     def free_period_s(self, amplitude_rad: float) -> float:
-        """Exact period of the undamped pendulum at amplitude A: T0 / AGM(1, cos(A/2)), s."""
+        """Exact period of the undamped pendulum at amplitude A: T0 / AGM(1, cos(A/2)), s.
+
+        Parameters
+        ----------
+        amplitude_rad : float
+            A in [0, π), rad.
+        """
         if not 0 <= amplitude_rad < math.pi:
             raise ValueError("amplitude must lie in [0, π)")
         return self.small_amplitude_period_s / agm(1.0, math.cos(0.5 * amplitude_rad))
 
     def energy_J(self, amplitude_rad: float) -> float:
-        """Mechanical energy at amplitude A (at rest at the turning point): m g L (1 − cos A), J."""
+        """Mechanical energy at amplitude A (at rest at the turning point): m g L (1 − cos A), J.
+
+        Parameters
+        ----------
+        amplitude_rad : float
+            A, rad.
+        """
         return self.gravity_torque_Nm * (1.0 - math.cos(amplitude_rad))
 
     def dissipation_per_cycle_J(self, amplitude_rad: float) -> float:
@@ -113,6 +135,11 @@ class Pendulum:
 
         γ ∮ α' dα = 2 γ ω0 ∫_{−A}^{A} √(2 (cos α − cos A)) dα = 16 γ ω0 (E(m) − (1 − m) K(m))
         with m = sin²(A/2) (complete elliptic integrals); → π I ω0² A² / Q for small A.
+
+        Parameters
+        ----------
+        amplitude_rad : float
+            A, rad.
         """
         if amplitude_rad <= 0:
             return 0.0

@@ -129,6 +129,12 @@ def sweep(
     batch : most runs per task (default: :func:`make_batches` decides). Results do not
         depend on it.
 
+    Returns
+    -------
+    SweepResult
+
+    Notes
+    -----
     The grid is validated and every point built before any work starts: a bad grid
     raises :class:`~horolab.errors.HorolabError` with one line.
     """

@@ -48,6 +48,8 @@ class LocalExecutor:
         ``"forkserver"``. ``"fork"`` is refused: forking a process that may hold
         threads (numba, Dask, tqdm) is unsafe.
 
+    Notes
+    -----
     The pool starts on first use and is kept until :meth:`close` (or the end of a
     ``with`` block), so that repeated sweeps pay the start-up once. As with any
     spawned pool, a script that uses it needs the ``if __name__ == "__main__":`` guard. At most
@@ -82,7 +84,16 @@ class LocalExecutor:
         return self._pool
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        """``fn(item)`` for every item, yielded as each finishes."""
+        """``fn(item)`` for every item, yielded as each finishes.
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable function of one item (the sweep passes
+            :func:`~horolab.sweep.run_points`).
+        items : iterable
+            Its arguments.
+        """
         if self.workers == 1:
             for item in items:
                 yield fn(item)
@@ -136,6 +147,8 @@ class DaskExecutor:
     client : an existing ``distributed.Client`` (not closed by :meth:`close`).
     timeout_s : how long to wait for the scheduler.
 
+    Notes
+    -----
     Each batch of points is one task, ``client.submit(run_points, batch, pure=False)``; results
     come back through ``distributed.as_completed``. The workers need the same horolab
     version as this process (checked once, on connecting).
@@ -203,7 +216,16 @@ class DaskExecutor:
             )
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        """``fn(item)`` for every item as a Dask task, yielded as each finishes."""
+        """``fn(item)`` for every item as a Dask task, yielded as each finishes.
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable function of one item (the sweep passes
+            :func:`~horolab.sweep.run_points`).
+        items : iterable
+            Its arguments.
+        """
         from distributed import as_completed
 
         client = self.client

@@ -72,7 +72,13 @@ class GridAxis:
         return self.key.split(".", 1)[1]
 
     def assignment(self, value: Any) -> str:
-        """The ``section.key=value`` text that :func:`~horolab.config.apply_set` reads."""
+        """The ``section.key=value`` text that :func:`~horolab.config.apply_set` reads.
+
+        Parameters
+        ----------
+        value : bool, int, float or str
+            One of the axis's values.
+        """
         return f"{self.key}={value_text(value)}"
 
 
@@ -114,6 +120,19 @@ def _number(text: str, what: str, spec: str) -> int | float:
 
 def parse_grid(spec: str) -> GridAxis:
     """Parse one ``--grid`` option (syntax only; see :func:`validate_axis`).
+
+    Parameters
+    ----------
+    spec : str
+        ``KEY=start:stop:count`` (``count`` values evenly spaced, both ends included)
+        or ``KEY=v1,v2,...``, with ``KEY`` as ``section.key``.
+
+    Returns
+    -------
+    GridAxis
+
+    Examples
+    --------
 
     >>> parse_grid("escapement.torque_Nm=0.001:0.003:3").values
     (0.001, 0.002, 0.003)

@@ -93,7 +93,13 @@ class Plan:
         return [a.key for a in self.axes]
 
     def with_seed(self, seed: int) -> Plan:
-        """The same plan with another seed."""
+        """The same plan with another seed.
+
+        Parameters
+        ----------
+        seed : int
+            The new root seed.
+        """
         points = tuple(
             Point(p.index, p.repeat, p.values, p.config, p.periods, int(seed), p.seed_spawn_key)
             for p in self.points
@@ -170,6 +176,23 @@ def make_plan(
     values name the ``--grid`` option), then every point of the product is built, so
     a combination that is not a clock fails here too. The grid values are applied in
     axis order after ``base_config``, like ``--set`` options.
+
+    Parameters
+    ----------
+    base_config : dict
+        The configuration the grid is applied to.
+    grid : iterable of str or GridAxis, or mapping of key to values, or None
+        The axes, as for :func:`~horolab.sweep.sweep`; None: the base point alone.
+    periods : int
+        Periods recorded per run (at least 2).
+    seed : int or None
+        Root seed; None draws one (recorded).
+    repeats : int
+        Runs per point (at least 1).
+
+    Returns
+    -------
+    Plan
     """
     if isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 2:
         raise HorolabError(f"periods = {periods!r} must be an integer >= 2")

@@ -32,6 +32,16 @@ def run_points(points: list[Point]) -> list[dict[str, Any]]:
     """Simulate a batch of sweep points; one row per point, in the batch's order.
 
     Points that share the scheme and the noise kind (and table) run as one ensemble.
+
+    Parameters
+    ----------
+    points : list of Point
+        The batch.
+
+    Returns
+    -------
+    list of dict
+        One row per point, as :func:`run_point` returns it.
     """
     clocks = [clock_from_config(p.config) for p in points]
     groups: dict[tuple, list[int]] = {}
@@ -54,6 +64,11 @@ def run_points(points: list[Point]) -> list[dict[str, Any]]:
 
 def run_point(point: Point) -> dict[str, Any]:
     """Simulate one sweep point.
+
+    Parameters
+    ----------
+    point : Point
+        The point: its configuration, periods and seed.
 
     Returns
     -------
