@@ -36,8 +36,8 @@ docs: $(DOCS_STAMP)
 	@echo "docs: open docs/_build/html/index.html"
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks docs
+	$(BIN)/ruff format --check src tests benchmarks docs
 
 # numba's cache is keyed by the file of each compiled function only: after editing a
 # module whose functions are inlined into kernels elsewhere (engine/vecmath.py,

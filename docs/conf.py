@@ -20,6 +20,7 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax served with the site: no network needed
     "sphinx.ext.intersphinx",
     "numpydoc",
     "myst_parser",
@@ -67,6 +68,9 @@ sphinx_gallery_conf = {
 html_theme = "pydata_sphinx_theme"
 html_title = f"horolab {release}"
 html_static_path = []
+# the theme's colour mode when the reader has chosen none (without it the theme logs a
+# console error on a first visit, which the browser test rightly counts)
+html_context = {"default_mode": "auto"}
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,

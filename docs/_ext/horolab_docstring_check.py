@@ -34,9 +34,16 @@ logger = logging.getLogger(__name__)
 
 CHECKS = {"GL08", "PR01", "PR02"}
 #: Where PR01 and PR02 are enforced: these names, and everything under them.
-STRICT = ("horolab.simulate", "horolab.load_preset", "horolab.apply_set",
-          "horolab.clock_from_config", "horolab.clock_to_config", "horolab.SimulationResult",
-          "horolab.model", "horolab.sweep")
+STRICT = (
+    "horolab.simulate",
+    "horolab.load_preset",
+    "horolab.apply_set",
+    "horolab.clock_from_config",
+    "horolab.clock_to_config",
+    "horolab.SimulationResult",
+    "horolab.model",
+    "horolab.sweep",
+)
 _unenforced: list[str] = []
 #: Members whose docstring the enclosing class's covers.
 EXEMPT = re.compile(r"\.(__init__|__post_init__|__repr__|__call__)$")

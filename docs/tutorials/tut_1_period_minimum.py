@@ -78,8 +78,9 @@ periods_s = np.array([period_s(t) for t in torques_Nm])
 # A_min² = α_r² + 16/(Q α_r)², M_F0 = π I ω0² A_min² / (4 Q α_r).
 i = int(np.argmin(periods_s))
 lo, hi = math.log(torques_Nm[max(i - 1, 0)]), math.log(torques_Nm[min(i + 1, len(torques_Nm) - 1)])
-best = minimize_scalar(lambda x: period_s(math.exp(x)), bounds=(lo, hi), method="bounded",
-                       options={"xatol": 1e-3})
+best = minimize_scalar(
+    lambda x: period_s(math.exp(x)), bounds=(lo, hi), method="bounded", options={"xatol": 1e-3}
+)
 t_min = math.exp(best.x)
 pend, alpha_r = clock.pendulum, clock.escapement.alpha_r_rad
 a_pred = math.sqrt(alpha_r**2 + 16.0 / (Q * alpha_r) ** 2)

@@ -25,8 +25,9 @@ grid = ["escapement.torque_Nm=0.001:0.006:6", "pendulum.quality_factor=1000,4000
 # %%
 # Start the cluster, hand its client to the executor, run, and close.
 with (
-    LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
-    as cluster,
+    LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster,
     Client(cluster) as client,
 ):
     result = sweep(base, grid, periods=150, seed=1, executor=DaskExecutor(client=client))
@@ -41,8 +42,9 @@ print(", ".join(sorted(cols)[:12]), "...")
 fig, ax = plt.subplots(figsize=(6, 3.5), layout="constrained")
 for q in np.unique(cols["pendulum.quality_factor"]):
     m = cols["pendulum.quality_factor"] == q
-    ax.semilogy(cols["escapement.torque_Nm"][m] * 100, cols["accuracy_N"][m], "o-",
-                label=f"Q = {q:g}")
+    ax.semilogy(
+        cols["escapement.torque_Nm"][m] * 100, cols["accuracy_N"][m], "o-", label=f"Q = {q:g}"
+    )
 ax.set_xlabel("driving torque $M_{F0}$ (N cm)")
 ax.set_ylabel("accuracy $N = (T/σ_T)^2$")
 ax.legend()

@@ -17,21 +17,26 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-out = Path(tempfile.mkdtemp(prefix="horolab-reproduce-")) / "figures"
+work = Path(tempfile.mkdtemp(prefix="horolab-reproduce-"))
+out = work / "figures"  # the commands run in `work`: relative names
 
 
 def horolab(*args: str) -> str:
     """Run ``horolab ARGS...``; returns its standard output (it must exit 0)."""
     done = subprocess.run(
-        [sys.executable, "-m", "horolab", *args], capture_output=True, text=True, check=False
+        [sys.executable, "-m", "horolab", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=work,
     )
     if done.returncode != 0:
         raise RuntimeError(f"horolab {' '.join(args)} exited {done.returncode}: {done.stderr}")
     return done.stdout
 
 
-horolab("reproduce", "gas-velocities", "--quick", "--out", str(out), "--seed", "2024")
-print(horolab("report", "--out", str(out)))
+horolab("reproduce", "gas-velocities", "--quick", "--out", out.name, "--seed", "2024")
+print(horolab("report", "--out", out.name))
 print(sorted(p.name for p in (out / "gas-velocities").iterdir()))
 
 # %%
@@ -62,8 +67,10 @@ for row in claims_table(figures):
     if row["figure"] != "gas-velocities":
         continue
     verdict = {True: "reproduced", False: "NOT reproduced", None: "not judged"}[row["reproduced"]]
-    print(f"- {row['statement']}: paper {row['paper']}, ours {row['ours']} "
-          f"{row['uncertainty']} → {verdict}. {row['note']}")
+    print(
+        f"- {row['statement']}: paper {row['paper']}, ours {row['ours']} "
+        f"{row['uncertainty']} → {verdict}. {row['note']}"
+    )
 
 # %%
 # With ``--quick`` the numbers are indicative only (the report says so at its top);

@@ -217,7 +217,7 @@ class BeatSummary:
     nominal_source : "given" or "nearest standard beat".
     rate_s_per_day : seconds gained (+) or lost (−) per day against the nominal period.
     rate_uncertainty_s_per_day : from ``mean_period_uncertainty_s``.
-    beat_error_ms : |offset| between the two sides' beats, ms.
+    beat_error_ms : ``|offset|`` between the two sides' beats, ms.
     beat_error_signed_ms : the offset with its sign (see :func:`side_offsets`), ms.
     beat_error_uncertainty_ms : standard error of the beat error, ms.
     sigma_period_s : standard deviation of single periods, s.

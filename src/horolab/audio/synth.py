@@ -81,13 +81,13 @@ class TickSound:
         return np.where((t >= 0) & (t < self.duration_s), y, 0.0)
 
     def peak(self) -> float:
-        """The largest |value| of the un-normalised waveform (found on a fine grid)."""
+        """The largest ``|value|`` of the un-normalised waveform (found on a fine grid)."""
         n = 20001
         t = np.linspace(0.0, min(self.duration_s, 5 * self.decay_s + 5 * self.attack_s), n)
         return float(np.max(np.abs(self._raw(t))))
 
     def waveform(self, t_s: np.ndarray) -> np.ndarray:
-        """The tick at times ``t_s`` after its onset, peak |value| 1, zero outside it."""
+        """The tick at times ``t_s`` after its onset, peak ``|value|`` 1, zero outside it."""
         return self._raw(np.asarray(t_s, dtype=np.float64)) / self.peak()
 
 
