@@ -97,6 +97,10 @@ def _kernel_only(clock, m: int, steps: int, repeats: int = 5) -> float:
     return best
 
 
+#: Clocks per run of the lane kernel alone (the rows of the ensemble-size plot).
+ENSEMBLE_SIZES = (4, 8, 16, 32, 64, 128, 256)
+
+
 def ensemble_section() -> dict:
     clock = fig5()
     p = clock.pendulum
@@ -149,8 +153,10 @@ def ensemble_section() -> dict:
     try:
         for label, n_threads, steps64 in runs:
             numba.set_num_threads(n_threads)
-            for m in (64, 256):
-                steps = steps64 if m == 64 else steps64 // 4
+            # ensemble sizes from one chunk's share to many chunks: the docs plot the
+            # cost per clock-step against them (the same clock-steps at every size)
+            for m in ENSEMBLE_SIZES:
+                steps = steps64 * 64 // m
                 ns = _kernel_only(clock, m, steps) / (m * steps) * 1e9
                 rows.append(row(label, m, ns, per_core=n_threads > 1))
     finally:

@@ -62,6 +62,7 @@ sphinx_gallery_conf = {
     "show_memory": False,
     "min_reported_time": 1,
     "plot_gallery": "True",
+    "capture_repr": (),  # show what a tutorial prints, not the repr of its last line
 }
 
 # --- HTML ------------------------------------------------------------------------------

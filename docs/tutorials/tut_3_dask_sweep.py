@@ -12,6 +12,8 @@ executor, the number of workers or the order in which they finish.
 
 # %%
 # A tiny grid on the paper's clock: 6 torques × 2 Q factors × 150 periods.
+import logging
+
 import matplotlib.pyplot as plt
 import numpy as np
 from distributed import Client, LocalCluster
@@ -26,7 +28,11 @@ grid = ["escapement.torque_Nm=0.001:0.006:6", "pendulum.quality_factor=1000,4000
 # Start the cluster, hand its client to the executor, run, and close.
 with (
     LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
     ) as cluster,
     Client(cluster) as client,
 ):
