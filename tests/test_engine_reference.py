@@ -258,7 +258,7 @@ def test_literal_mb_noise_mean_matches_closed_form():
     vals = np.array([K.noise_torque(kn.code, kn.params, kn.table, x) for x in u[::50]])
     lane = np.array([_lane_noise(kn, x) for x in u[::50]])
     np.testing.assert_allclose(lane, vals, rtol=4e-15, atol=1e-300)
-    exact = np.sqrt(0.9 / (2 * np.pi)) * (1 - np.exp(-100 / 1.8)) / 10  # NOTES §7: ≈ 0.0379
+    exact = np.sqrt(0.9 / (2 * np.pi)) * (1 - np.exp(-100 / 1.8)) / 10  # docs/model.md C7: ≈ 0.0379
     assert mb.mean_torque_Nm() == pytest.approx(exact, rel=1e-12)
     assert exact == pytest.approx(0.0379, rel=2e-3)
     assert np.mean(vals) == pytest.approx(mb.mean_torque_Nm(), rel=1e-3)

@@ -1,7 +1,7 @@
 """Accuracy of a clock: N = (T̄/σ_T)², the growth of the accumulated error, and its rate.
 
 N is the number of periods after which the spread of the clock's time equals one period
-*if the periods were independent* (Erker et al.; NOTES §8). A pendulum remembers past
+*if the periods were independent* (Erker et al.; docs/model.md, C8). A pendulum remembers past
 kicks, so :func:`accumulated_error` measures how the variance of a sum of ``n``
 consecutive periods really grows, against ``n σ_T²``.
 """

@@ -1,4 +1,4 @@
-"""Entropy produced per period and the energy balance of a simulated run (NOTES §3).
+"""Entropy produced per period and the energy balance of a simulated run (docs/model.md, C3).
 
 Two entropies are reported, and named for what they are:
 
@@ -7,7 +7,7 @@ Two entropies are reported, and named for what they are:
   temperature, averaged over periods: ``ΔS = <E_diss> / T_env``.
 * **paper**: the paper's formula ``ΔS = I ω0² A² / (2 Q T_env)``, with
   ``ω0 = sqrt(m g L / I)`` and ``A`` the mean amplitude. With ``Q = I ω0 / γ`` this is the
-  loss per *radian* of phase; per period it is ``2π`` times larger (NOTES §3), given as
+  loss per *radian* of phase; per period it is ``2π`` times larger (docs/model.md, C3), given as
   ``entropy_paper_per_period_J_per_K``. For small amplitudes the measured value and the
   per-period paper value agree.
 

@@ -2,7 +2,7 @@
 
 Box counting follows Section V of the paper: the points ``(t_i, y_i)`` are scaled into
 the unit square, the square is divided into ``2**k`` boxes per side (``N = 4**k``
-boxes), ``M`` boxes are occupied, and ``D = 2 * d log M / d log N`` (NOTES §9: the
+boxes), ``M`` boxes are occupied, and ``D = 2 * d log M / d log N`` (docs/model.md, C9: the
 paper's Eq. (dim) has a typo), i.e. the slope of ``log2 M`` against ``k``.
 
 Two ways of deciding that a box is occupied are offered:

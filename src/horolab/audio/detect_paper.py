@@ -6,7 +6,7 @@
     due to the background noise. Any outliers (periods that differ from the mean by
     more than 5 %) … are discarded."
 
-How horolab reads it (the paper leaves these open; NOTES §11):
+How horolab reads it (the paper leaves these open; docs/model.md, C11):
 
 * the signal is used as recorded (no filter); a **peak** is a run of samples above the
   threshold, runs closer than a hold-off (40 ms) being one peak, timed at its highest

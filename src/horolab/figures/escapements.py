@@ -1,7 +1,7 @@
 """Fig. 6: N against ΔS for the grasshopper and the chronometer escapement, same pendulum.
 
 The fig5 pendulum with Q = 4000 and the paper's white noise. The chronometer
-(NOTES §4) impulses once per period, along the motion, while |α| < 0.05 rad; its
+(docs/model.md, C4) impulses once per period, along the motion, while |α| < 0.05 rad; its
 torques are chosen so that it supplies the same energy per period as the
 grasshopper at each grid point (M_c·2δ = 4·M_F0·α_r), so the two curves span the same ΔS.
 """

@@ -1,7 +1,7 @@
 """Fig. A (Appendix A): velocities of gas particles hitting the escapement wall.
 
 The paper's gas (10 particles, d = 0.01, ε = 0.999, Δt = 0.01, N(0, 0.01²) kicks),
-with its wall-hit speed histogram against the three candidate shapes (NOTES §13):
+with its wall-hit speed histogram against the three candidate shapes (docs/model.md, C13):
 the Gaussian of Eq. MB, the flux-weighted 1-D Maxwellian (Rayleigh) and the
 half-Gaussian of |v|. The headline run uses the figure seed; a set of further seeds
 shows how often each candidate fits best and the spread of the collision count.

@@ -7,7 +7,7 @@ particles that *hit* a wall are not a fair sample of the gas: in time ``dt`` a
 wall is hit by the particles within ``|v| dt`` of it, so the hit velocities are
 the gas's velocities weighted by ``|v|``: the *flux-weighted* Maxwellian, a
 Rayleigh shape ``p(u) = (m u / kT) exp(-m u^2 / 2 kT)`` for the impact speed
-``u > 0`` -- not a Gaussian (NOTES.md section 13). Three candidates are fitted to
+``u > 0`` -- not a Gaussian (docs/model.md, C13). Three candidates are fitted to
 the impact speeds at the escapement wall, each by maximum likelihood on its own
 support (``m = 1``; ``kT`` means ``kT / m``):
 

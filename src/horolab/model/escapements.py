@@ -11,7 +11,7 @@ code   torque
 =====  =====================================================================
 0      none
 1      grasshopper, driving relay: M = M_F0·s with s flipping to −1 when α
-       reaches +α_r and to +1 when α reaches −α_r (NOTES §1, §2)
+       reaches +α_r and to +1 when α reaches −α_r (docs/model.md, C1, C2)
 2      grasshopper, driving formula taken memoryless: −M_F0·sgn(α − α_r·sgn α')
 3      grasshopper, the paper's literal Eq. 2: +M_F0·sgn(α − α_r·sgn α')
 4      chronometer: M·sgn(α') while |α| < δ (on one or both swings)
@@ -75,7 +75,7 @@ class NoEscapement(Escapement):
 
 @dataclass(frozen=True)
 class GrasshopperEscapement(Escapement):
-    """Harrison's grasshopper escapement, Eq. 2 with the driving sign of NOTES §1.
+    """Harrison's grasshopper escapement, Eq. 2 with the driving sign (docs/model.md, C1).
 
     Parameters
     ----------
@@ -84,7 +84,7 @@ class GrasshopperEscapement(Escapement):
     form : ``"driving"`` (default): a relay that switches to −M_F0 when α reaches +α_r
         and to +M_F0 when α reaches −α_r. For amplitudes above α_r it equals
         −M_F0·sgn(α − α_r·sgn α') and supplies +4·M_F0·α_r per period; below α_r it
-        never switches and the clock stops counting (NOTES §2).
+        never switches and the clock stops counting (docs/model.md, C2).
         ``"driving-memoryless"``: −M_F0·sgn(α − α_r·sgn α') evaluated literally at every
         instant (below α_r it turns into a pump along the velocity).
         ``"paper"``: the paper's literal +M_F0·sgn(α − α_r·sgn α'), which *removes*
@@ -127,7 +127,7 @@ class GrasshopperEscapement(Escapement):
 
 @dataclass(frozen=True)
 class ChronometerEscapement(Escapement):
-    """A detent-chronometer-like escapement: a short impulse around α = 0 (NOTES §4).
+    """A detent-chronometer-like escapement: a short impulse around α = 0 (docs/model.md, C4).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Torque noise M_N(t): drawn afresh each integration step and held over it (NOTES §5).
+"""Torque noise M_N(t): drawn afresh each integration step and held over it (docs/model.md, C5).
 
 Each noise model is a frozen dataclass with a ``kind`` (its name in configs) and
 :meth:`kernel_params`, which turns it into what the kernel needs at a given step
@@ -78,7 +78,7 @@ class NoNoise(Noise):
 
 @dataclass(frozen=True)
 class WhiteNoise(Noise):
-    """White Gaussian torque noise, given in exactly one of two ways (NOTES §6).
+    """White Gaussian torque noise, given in exactly one of two ways (docs/model.md, C6).
 
     Parameters
     ----------
@@ -126,7 +126,7 @@ class WhiteNoise(Noise):
 
 @dataclass(frozen=True)
 class MaxwellBoltzmannNoise(Noise):
-    """The paper's Maxwell–Boltzmann torque noise (NOTES §7).
+    """The paper's Maxwell–Boltzmann torque noise (docs/model.md, C7).
 
     Each step V ~ U(0, v_max) and M_N = M_N0 · V · f(V), with f the 1-D
     Maxwell–Boltzmann density f(V) = √(m/2πkT) exp(−mV²/2kT). ``m`` and ``kT`` are
