@@ -5,7 +5,7 @@ its definition, the escapement and noise torques in their scalar form (the event
 scheme uses them), the event location on the step's Hermite interpolant, and the
 writing of crossing records.
 
-Scheme (the paper's fixed step Δt, noise ξ_n held over the step; NOTES §5). With
+Scheme (the paper's fixed step Δt, noise ξ_n held over the step; docs/model.md, C5). With
 k = m g L / I, c = γ / I and M_E the escapement torque::
 
     ω½      = ω_n + Δt/2 · (−k sin α_n − c ω_n + (M_E(α_n, ω_n) + ξ_n)/I)
