@@ -171,3 +171,21 @@ def test_reproduce_errors(tmp_path, capsys):
         == 2
     )
     assert "--seeds 0" in capsys.readouterr().err
+
+
+def test_a_recording_gets_a_twin_for_the_simulated_panels(tmp_path):
+    """With --recording, the simulated histogram runs the twin fitted to that recording
+    (noise and Q of the LEGO model fitted, length from its mean period), not the preset."""
+    wav = tmp_path / "clock.wav"
+    assert main(["synth-audio", str(wav), "--period", "1.8", "--rate-s-per-day", "40",
+                 "--jitter-s", "3e-4", "--duration", "400", "--seed", "2"]) == 0  # fmt: skip
+    out = tmp_path / "r"
+    args = ["reproduce", "period-histogram", "--quick", "--seeds", "1", "--out", str(out)]
+    assert main([*args, "--recording", str(wav)]) == 0
+    n = numbers(out, "period-histogram")
+    assert n["simulated_model"] == "twin fitted to the recording"
+    twin = n["twin_parameters"]
+    assert {"noise.amplitude_Nm", "pendulum.quality_factor", "pendulum.length_m"} <= set(twin)
+    # the twin's length gives the recording's (fast) mean period, not the preset's 1.8 s
+    meas, sim = n["measured"]["mean_period_s"], n["simulated"]["mean_period_s"]
+    assert sim == pytest.approx(meas, rel=2e-4) and abs(meas - 1.8) > 5e-4

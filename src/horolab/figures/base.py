@@ -66,6 +66,7 @@ class Context:
     simulations_run: int = 0
     simulations_cached: int = 0
     _measured: Any = field(default=None, repr=False)
+    _twin: Any = field(default=None, repr=False)
 
     @property
     def cache_dir(self) -> Path:

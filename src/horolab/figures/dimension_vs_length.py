@@ -24,7 +24,7 @@ from ..analysis import (
     total_error,
 )
 from .base import Context, FigureOutput, clock_with, tidy
-from .common import lego_config, new_figure
+from .common import new_figure
 
 NAME = "dimension-vs-length"
 LABEL = "fig_dimt"
@@ -117,16 +117,16 @@ def dimension_numbers(periods: np.ndarray, start: np.ndarray | None, lengths) ->
 
 
 def compute(ctx: Context) -> FigureOutput:
+    from .measured import measured_record, simulated_config
+
     periods = ctx.pick(1024, 8192)
-    cfg = lego_config()
+    cfg, model_label, twin = simulated_config(ctx)
     mb, gauss = ctx.run([clock_with(cfg)], periods) + ctx.run([gaussian_twin(cfg)], periods)
     runs = {"Maxwell–Boltzmann": mb, "Gaussian": gauss}
     records = {
         k: (np.asarray(r.periods["period_s"]), np.asarray(r.periods["start_s"]))
         for k, r in runs.items()
     }
-    from .measured import measured_record
-
     meas = measured_record(ctx)
     records["measured"] = (meas.periods_s, meas.start_s)
     fig, axes = new_figure(height=5.0)
@@ -170,5 +170,7 @@ def compute(ctx: Context) -> FigureOutput:
     )  # fmt: skip
     numbers["measured_source"] = meas.source
     numbers["measured_real"] = meas.real
+    numbers["simulated_model"] = model_label
+    numbers["twin_parameters"] = twin
     settings = {"periods": periods, "preset": "lego", "cover": "points", "method": "windows"}
     return FigureOutput(tidy(**series), numbers, fig, settings)

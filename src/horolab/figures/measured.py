@@ -30,3 +30,30 @@ def measured_record(ctx) -> MeasuredRecord:
     from . import recording
 
     return recording.measured(ctx)
+
+
+def simulated_config(ctx) -> tuple[dict, str, dict | None]:
+    """The model the figures' "simulated" panels run beside the measured clock.
+
+    With a real recording (``--recording``) it is the twin fitted to that recording
+    (:func:`horolab.fit.fit`: the LEGO model with its noise strength and Q fitted and
+    its length brought to the measured mean period, made once per run); without one,
+    the LEGO preset. Returns the configuration, a label, and the fitted parameters
+    (None without a recording).
+    """
+    from .common import lego_config
+
+    if ctx.recording is None:
+        return lego_config(), "LEGO model", None
+    if ctx._twin is None:
+        from ..fit import fit
+
+        meas = measured_record(ctx)
+        result = fit(meas.periods_s, lego_config(), seed=ctx.seed, simulate_twin=False)
+        params = {
+            k: {key: v[key] for key in ("estimate", "ci_low", "ci_high", "constrained")}
+            for k, v in result.parameters.items()
+        }
+        ctx._twin = (result.config, params)
+    config, params = ctx._twin
+    return config, "twin fitted to the recording", params

@@ -14,8 +14,8 @@ import numpy as np
 
 from ..analysis import period_histogram, period_statistics, tail_excess
 from .base import Context, FigureOutput, clock_with, tidy
-from .common import correlated_errors, lego_config, new_figure
-from .measured import measured_record
+from .common import correlated_errors, new_figure
+from .measured import measured_record, simulated_config
 
 NAME = "period-histogram"
 LABEL = "fig_3"
@@ -23,7 +23,8 @@ TITLE = "Period distribution: measured and simulated"
 CAPTION = (
     "Histograms of the periods with fitted Gaussians (red): left, the measured clock (a real "
     "recording if given, else the synthetic recording of the LEGO model, paper's method); "
-    "right, the LEGO-clock model with Maxwell–Boltzmann noise. The excess of the tails over "
+    "right, the LEGO-clock model with Maxwell–Boltzmann noise (with a recording: the twin "
+    "fitted to it by horolab fit). The excess of the tails over "
     "the Gaussian is given with its significance."
 )
 
@@ -75,16 +76,19 @@ def draw(ax, p: np.ndarray, title: str) -> dict:
 def compute(ctx: Context) -> FigureOutput:
     meas = measured_record(ctx)
     periods = ctx.pick(300, 5000)
-    sim = ctx.run_one(clock_with(lego_config()), periods)
+    model, model_label, twin = simulated_config(ctx)
+    sim = ctx.run_one(clock_with(model), periods)
     ps = np.asarray(sim.periods["period_s"])
     fig, axes = new_figure(ncols=2, width=11, height=4.6)
     sm = draw(axes[0, 0], meas.periods_s, f"Measured ({meas.source})")
-    ss = draw(axes[0, 1], ps, "Simulated: LEGO model, Maxwell–Boltzmann noise")
+    ss = draw(axes[0, 1], ps, f"Simulated: {model_label}, Maxwell–Boltzmann noise")
     numbers = {
         "measured": describe(meas.periods_s),
         "simulated": describe(ps),
         "measured_source": meas.source,
         "measured_real": meas.real,
+        "simulated_model": model_label,
+        "twin_parameters": twin,
     }
     for ax, key in zip(axes[0], ("measured", "simulated"), strict=True):
         d = numbers[key]
@@ -102,5 +106,5 @@ def compute(ctx: Context) -> FigureOutput:
         tidy(measured=sm, simulated=ss),
         numbers,
         fig,
-        {"simulated_periods": periods, "preset": "lego"},
+        {"simulated_periods": periods, "preset": "lego", "simulated_model": model_label},
     )
