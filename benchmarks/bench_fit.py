@@ -21,9 +21,9 @@ import numpy as np
 from scipy import stats
 
 from horolab.config import apply_set, clock_from_config, load_preset
-from horolab.fit import fit
+from horolab.fit import fit, linear_period_model
 from horolab.fit.statistics import adev_factors
-from horolab.fit.twin import run_twins
+from horolab.fit.twin import run_twins, twin_configs
 from horolab.simulate import simulate_ensemble
 
 CLOCKS = 20  # per case
@@ -50,7 +50,12 @@ def _truth(cfg: dict) -> dict[str, float]:
 
 
 def _measure(cfg: dict, n: int, seed: int) -> list[np.ndarray]:
-    clocks = [clock_from_config(cfg)] * n
+    """n clocks in their stochastic steady state (as a clock that has run for a while
+    is measured): each starts at an amplitude drawn from the stationary law around the
+    engine's limit cycle, as the twins do."""
+    model = linear_period_model(clock_from_config(cfg))
+    configs = twin_configs(cfg, model, n, np.random.default_rng(seed))
+    clocks = [clock_from_config(c) for c in configs]
     seeds = np.random.SeedSequence(seed).spawn(n)
     results = simulate_ensemble(clocks, periods=PERIODS, seeds=seeds, progress=False)
     return [np.asarray(r.periods["period_s"]) for r in results]

@@ -11,7 +11,6 @@ on how the batches are cut, since each twin has its own seed.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -26,11 +25,23 @@ from .statistics import period_statistics
 def twin_configs(
     config: dict[str, Any], model: LinearPeriodModel, n: int, rng: np.random.Generator
 ) -> list[dict[str, Any]]:
-    """``n`` configurations of the twin, each starting on the noisy steady state."""
-    sd = math.sqrt(model.amplitude_var_rad2 / (1.0 - model.rho**2))
-    threshold = clock_from_config(config).escapement.threshold_amplitude_rad()
+    """``n`` configurations of the twin, each starting on the noisy steady state.
+
+    The centre is the engine's own noiseless limit cycle (found by its return map),
+    not the linear model's energy balance, which misses the escapement's change of the
+    orbit at first order in M/(m g L A): a start off the engine's limit cycle by a few
+    of the amplitude's standard deviations would relax for ≈ Q/2π periods in every twin.
+    """
+    from ..engine.driver import start_amplitude_rad
+
+    clock = clock_from_config(config)
+    centre = model.amplitude_rad
+    if clock.integration.start == "limit-cycle":
+        centre = start_amplitude_rad(clock)
+    sd = model.amplitude_sd_rad
+    threshold = clock.escapement.threshold_amplitude_rad()
     out = []
-    for a in model.amplitude_rad + sd * rng.standard_normal(n):
+    for a in centre + sd * rng.standard_normal(n):
         start = max(float(a), threshold * (1 + 1e-6), 1e-6)
         cfg = with_values(config, {"integration.initial_amplitude_rad": start})
         cfg["integration"]["start"] = "amplitude"
