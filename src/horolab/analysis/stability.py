@@ -1,7 +1,7 @@
 """Frequency stability of the clock: Allan, modified Allan and time deviation (allantools).
 
 Conventions (the clock is its own sampler: one sample per period)
-----------------------------------------------------------------
+-----------------------------------------------------------------
 * Phase ``x_i = E_T,i`` in seconds, the total error after ``i`` periods (``x_0 = 0``).
   This is the time-and-frequency phase with the opposite sign (a clock whose periods are
   long loses time, ``x_TF = -E_T``); every deviation here is even in ``x``.
