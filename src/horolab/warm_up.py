@@ -42,7 +42,7 @@ class Step:
     run: Callable[[], None]
 
 
-def _config(escapement: dict, noise: dict, scheme: str = "fixed") -> dict:
+def _config(escapement: dict, noise: dict, scheme: str = "verlet") -> dict:
     return {
         "pendulum": {"quality_factor": 100.0},
         "escapement": dict(escapement),

@@ -89,8 +89,10 @@ def run(args: argparse.Namespace) -> int:
     executor = None
     if not args.scheduler:
         runs, steps = _size(cfg, args)
-        if args.workers:
-            workers = min(args.workers, runs or args.workers)
+        if not runs:
+            workers = 1  # a bad grid: the plan below says how
+        elif args.workers:
+            workers = min(args.workers, runs)
         else:
             workers = _default_workers(runs, steps, available_cores())
         if workers > 1:
