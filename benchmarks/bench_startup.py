@@ -182,7 +182,13 @@ def run() -> list[dict]:
     sections = [
         {
             "title": "Machine",
-            "rows": [{"vector width": vector_width(), "cores": os.cpu_count()}],
+            "rows": [
+                {
+                    "vector width": vector_width(),
+                    "cores": os.cpu_count(),
+                    "load average (1 min) at the start": os.getloadavg()[0],
+                }
+            ],
         },
         startup(),
     ]
