@@ -1,0 +1,121 @@
+"""What a person meets first: lazy imports, the compile notice, the fast CSV path, and
+the vectorised limit-cycle search (no timings here: speed is in benchmarks/)."""
+
+from __future__ import annotations
+
+import io
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from horolab import Clock, GrasshopperEscapement, Integration, NoNoise, Pendulum
+from horolab.compile_notice import _Notice
+from horolab.engine.limit_cycle import _FOUND, limit_cycle_amplitude, limit_cycle_amplitudes
+from horolab.io import _read_numeric_csv, read_table
+
+HEAVY = ("numpy", "scipy", "numba", "matplotlib", "distributed", "pyarrow")
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["simulate", "--help"], ["sweep", "--help"]])
+def test_help_imports_no_heavy_package(argv):
+    code = (
+        "import sys\n"
+        "from horolab.cli import main\n"
+        "try:\n"
+        f"    main({argv!r})\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        f"print(sorted(m for m in {HEAVY!r} if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_public_api_is_still_there():
+    import horolab
+
+    for name in horolab.__all__:
+        assert getattr(horolab, name) is not None
+    import horolab.simulate  # the submodule does not shadow the function
+
+    assert callable(horolab.simulate) and horolab.simulate.__name__ == "simulate"
+
+
+def test_compile_notice_prints_one_line_per_outer_compile():
+    out = io.StringIO()
+    n = _Notice(out)
+    ev = SimpleNamespace(data={"dispatcher": SimpleNamespace(__name__="lanes_relay_white")})
+    n.on_start(ev)
+    n.on_start(ev)  # a nested compile: quiet
+    n.on_end(ev)
+    n.on_end(ev)
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 2
+    assert "compiling lanes_relay_white" in lines[0] and lines[1].startswith("horolab: compiled")
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "x,y\n1,2.5\n3,\n",
+        "1.5\n2.5\n",
+        "a,b,c\n-1,2,3\n4,5,6\n",
+        "x,y\n0.1,nan\n2e-3,inf\n",
+        "t\r\n1.25\r\n2.5\r\n",
+    ],
+)
+def test_numeric_csv_fast_path_reads_what_the_python_parser_reads(tmp_path, text):
+    path = tmp_path / "t.csv"
+    path.write_text(text)
+    fast = _read_numeric_csv(path)
+    assert fast is not None
+    slow = _python_parse(path)
+    assert list(fast) == list(slow)
+    for k in fast:
+        assert fast[k].dtype == slow[k].dtype
+        np.testing.assert_array_equal(fast[k], slow[k])
+
+
+def _python_parse(path):
+    import horolab.io as hio
+
+    real = hio._read_numeric_csv
+    hio._read_numeric_csv = lambda p: None
+    try:
+        return read_table(path)
+    finally:
+        hio._read_numeric_csv = real
+
+
+@pytest.mark.parametrize("text", ["# note\nx\n1\n", "x,y\n1,a\n", 'x\n"1"\n', "x,y\n1\n"])
+def test_other_csvs_go_to_the_python_parser(tmp_path, text):
+    path = tmp_path / "t.csv"
+    path.write_text(text)
+    assert _read_numeric_csv(path) is None
+
+
+def test_limit_cycles_found_together_equal_those_found_alone():
+    clocks = [
+        Clock(
+            Pendulum(quality_factor=q),
+            GrasshopperEscapement(torque, 0.05),
+            NoNoise(),
+            Integration(dt_s=2e-3, scheme="rk4-events"),
+        )
+        for q, torque in [(4000.0, 0.002), (1000.0, 0.004), (300.0, 0.003)]
+    ]
+    guesses = [c.predicted_amplitude_rad() for c in clocks]
+    # a guess below the threshold fails, as alone
+    clocks.append(clocks[0])
+    guesses.append(0.01)
+    _FOUND.clear()
+    together = limit_cycle_amplitudes(clocks, guesses)
+    _FOUND.clear()
+    alone = [limit_cycle_amplitude(c, g) for c, g in zip(clocks, guesses, strict=True)]
+    assert together == alone
+    assert all(a is not None for a in together[:3]) and together[3] is None
