@@ -50,6 +50,14 @@ two calls of the passes, so every row offset in the vector loops stays a constan
 A single clock runs a scalar loop (:func:`_run_one`) over the same functions in the
 same order, with its state in registers.
 
+Compilation. Each (escapement family, noise kind) — the relay or the other forms,
+and one of the four noise codes — has kernels of its own, made on first use
+(:func:`kernels`) with the family and the noise as constants: the single-clock loop,
+the lanes of one thread and their parallel groups. A command compiles only what it
+runs (the first ``horolab simulate`` of the relay with white noise: its single-clock
+loop alone), and numba caches each on disk. The dynamics loops are shared between
+the noise kinds (compiled once per family, parity and width).
+
 No floating-point contraction or reassociation is allowed (fused multiply-adds are
 explicit and correctly rounded everywhere), so a lane computes the same bits in a
 vector register, in the scalar remainder or in the single-clock loop: a clock's
