@@ -28,7 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src"
-REPEATS = 5
+REPEATS = 3
 COMMANDS = ("simulate", "analyze", "listen", "synth-audio", "gas", "sweep", "reproduce", "report")
 SWEEP = ["sweep", "--preset", "fig5", "--grid", "escapement.torque_Nm=0.002:0.006:64"]
 
@@ -86,7 +86,7 @@ def startup() -> dict:
     for cmd in COMMANDS:
         rows.append({"what": f"horolab {cmd} --help", "s": _time(_horolab(cmd, "--help"), env)})
     return {
-        "title": "Start-up (best of 5 processes; target ≤ 0.3 s)",
+        "title": "Start-up (best of 3 processes; target ≤ 0.3 s)",
         "rows": rows,
         "notes": "A command imports numpy, scipy, numba and matplotlib only in its run "
         "function, so building the parser (``--help``) loads none of them.",
@@ -129,7 +129,7 @@ def sweep_overhead() -> dict:
     # the integration alone: the same 64 clocks as one ensemble, in this process
     cfg = load_preset("fig5")
     clocks = []
-    for t in np.linspace(0.002, 0.006, 64):
+    for t in np.linspace(0.002, 0.006, 64).tolist():
         c = apply_set(cfg, f"escapement.torque_Nm={t!r}")
         clocks.append(clock_from_config(c))
     simulate_ensemble(clocks, periods=10, seeds=list(range(64)), progress=False)
