@@ -194,8 +194,9 @@ def combine(outputs: list[FigureOutput]) -> FigureOutput:
         n = np.array([o.table["accuracy_N"][o.table["series"] == name] for o in outputs])
         ok = np.all([o.table["counts_time"][o.table["series"] == name] == 1 for o in outputs], 0)
         s = t0["entropy_per_period_J_per_K"][rows]
-        mean = np.where(ok, np.nanmean(np.where(ok, n, np.nan), axis=0), np.nan)
-        se = np.where(ok, np.nanstd(np.where(ok, n, 1.0), axis=0, ddof=1) / math.sqrt(k), np.nan)
+        mean, se = np.full(ok.size, np.nan), np.full(ok.size, np.nan)
+        mean[ok] = n[:, ok].mean(axis=0)
+        se[ok] = n[:, ok].std(axis=0, ddof=1) / math.sqrt(k)
         mean_col[rows], se_col[rows] = mean, se
         slopes = [o.numbers[name]["slope_loglog"] for o in outputs]
         sm, ss = float(np.mean(slopes)), float(np.std(slopes, ddof=1) / math.sqrt(k))

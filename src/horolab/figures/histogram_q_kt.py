@@ -78,14 +78,8 @@ def compute(ctx: Context) -> FigureOutput:
         ax.set_title(f"Period histograms for several {what}")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    sq = [numbers["Q"][f"{q:g}"]["std_period_s"] for q in Q_VALUES]
-    sk = [numbers["kT"][f"{k:g}"]["std_period_s"] for k in KT_VALUES]
-    numbers["wider_for_lower_Q"] = bool(np.all(np.diff(sq) < 0))
-    numbers["wider_for_higher_kT"] = bool(np.all(np.diff(sk) > 0))
-    kq = [numbers["Q"][f"{q:g}"]["excess_kurtosis"] for q in Q_VALUES]
-    kk = [numbers["kT"][f"{k:g}"]["excess_kurtosis"] for k in KT_VALUES]
-    numbers["closer_to_gaussian_high_Q"] = bool(abs(kq[-1]) <= abs(kq[0]))
-    numbers["closer_to_gaussian_low_kT"] = bool(abs(kk[0]) <= abs(kk[-1]))
+    # orderings are judged in the claims table, over seeds (a single run's σ_T of
+    # correlated periods has no simple error)
     settings = {
         "preset": "lego",
         "periods_per_case": periods,

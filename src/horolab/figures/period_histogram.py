@@ -49,7 +49,6 @@ def describe(p: np.ndarray) -> dict:
             "p_value": t.p_value,
         }
     out.update(correlated_errors(p))
-    out["more_values_on_the_sides"] = bool(st.excess_kurtosis > 0 and te.kurtosis_p_value < 0.05)
     return out
 
 
