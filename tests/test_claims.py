@@ -70,8 +70,15 @@ def test_decision_rules_on_both_sides():
     assert near(1.21, 0.005, 2.0) is True
     assert near(1.25, 0.005, 2.0) is False  # nearer 1.27
     assert near(1.235, 0.01, 2.0) is None  # reaches both
-    assert Above(0.0)(0.3, 0.1, 2.0) is True and Above(0.0)(0.1, 0.1, 2.0) is False
-    assert Below(1.5)(1.3, 0.05, 2.0) is True and Below(1.5)(1.45, 0.05, 2.0) is False
+    up = Above(0.0, resolution=0.1)
+    assert up(0.3, 0.1, 2.0) is True
+    assert up(0.0, 0.02, 2.0) is False  # any effect is below the resolution
+    assert up(-0.3, 0.1, 2.0) is False  # the other sign
+    assert up(0.1, 0.1, 2.0) is None  # cannot tell
+    down = Below(1.5, resolution=0.05)
+    assert down(1.3, 0.05, 2.0) is True
+    assert down(1.52, 0.01, 2.0) is False
+    assert down(1.45, 0.05, 2.0) is None
     assert combine([True, True]) is True
     assert combine([True, None]) is None
     assert combine([None, False]) is False
@@ -106,8 +113,10 @@ def test_wider_minimum_compares_relative_widths_with_their_errors():
     assert verdict("period-vs-torque", part, widths((0.20, 0.15, 0.10))) is True
     # the 0.4.0 quick run's relative widths: not monotonic
     assert verdict("period-vs-torque", part, widths((0.143, 0.158, 0.147))) is False
-    # ordered, but within the curvature fit's error
-    assert verdict("period-vs-torque", part, widths((0.150, 0.149, 0.148), se=0.01)) is False
+    # ordered, but within the curvature fit's error: cannot tell
+    assert verdict("period-vs-torque", part, widths((0.150, 0.149, 0.148), se=0.01)) is None
+    # equal widths, well measured: not wider
+    assert verdict("period-vs-torque", part, widths((0.150, 0.150, 0.150), se=1e-4)) is False
     assert verdict("period-vs-torque", part, {}) is None
 
 
@@ -159,9 +168,11 @@ def test_region_shift_is_judged_on_the_start_of_saturation_only():
 
     c = "boundaries"
     moved = [n(4e-6, 2e-6), n(4.4e-6, 2e-6), n(3.8e-6, 2.1e-6)]
-    same = [n(2e-6, 2e-6), n(2.1e-6, 2e-6), n(1.9e-6, 2e-6)]
+    same = [n(2e-6, 2e-6), n(2.02e-6, 2e-6), n(1.98e-6, 2e-6)]
+    unsure = [n(2e-6, 2e-6), n(3e-6, 2e-6), n(2.5e-6, 2e-6)]
     assert verdict("accuracy-vs-entropy", c, moved) is True
     assert verdict("accuracy-vs-entropy", c, same) is False
+    assert verdict("accuracy-vs-entropy", c, unsure) is None
     # region 1 moves as 1/Q by construction: alone it does not count
     assert verdict("accuracy-vs-entropy", c, [n(None, None)] * 3) is None
 
@@ -196,9 +207,11 @@ def test_histogram_width_orderings_need_seeds_and_significance():
                                                               strict=True)}}  # fmt: skip
 
     wider = [q((4e-3 * f, 3e-3 * f, 2e-3 * f)) for f in (1.0, 1.05, 0.95)]
-    mixed = [q((4e-3, 3e-3 * f, 3.1e-3)) for f in (1.0, 1.05, 0.95)]
+    mixed = [q((4e-3, 2.5e-3 * f, 3e-3)) for f in (1.0, 1.05, 0.95)]
+    unsure = [q((4e-3, 3e-3 * f, 3e-3)) for f in (1.0, 1.1, 0.9)]
     assert verdict("histogram-q-kt", "lower Q", wider) is True
     assert verdict("histogram-q-kt", "lower Q", mixed) is False
+    assert verdict("histogram-q-kt", "lower Q", unsure) is None
     assert verdict("histogram-q-kt", "lower Q", wider[0]) is None  # one run: correlated
     hot = [kt((2e-3 * f, 3e-3 * f, 4e-3 * f)) for f in (1.0, 1.05, 0.95)]
     cold = [kt((4e-3 * f, 3e-3 * f, 2e-3 * f)) for f in (1.0, 1.05, 0.95)]
@@ -251,7 +264,8 @@ def test_measured_clock_claims_are_null_without_a_recording():
         assert verdict("recording", part, good) is None
     assert verdict("recording", "σ_T", real({**good, "std_period_s": 0.004})) is False
     assert verdict("recording", "σ_T", real({**good, "std_period_stderr_s": 0.003})) is None
-    assert verdict("recording", "mean period", real({**good, "mean_period_s": 1.7995})) is False
+    assert verdict("recording", "mean period", real({**good, "mean_period_s": 1.797})) is False
+    assert verdict("recording", "mean period", real({**good, "mean_period_s": 1.7995})) is None
 
 
 def test_measured_tails_and_hurst_on_a_recording_only():
@@ -259,7 +273,8 @@ def test_measured_tails_and_hurst_on_a_recording_only():
         return {"measured": {"excess_kurtosis": k, "excess_kurtosis_stderr_eff": se}}
 
     assert verdict("period-histogram", "measured periods", real(tails(0.5))) is True
-    assert verdict("period-histogram", "measured periods", real(tails(0.05))) is False
+    assert verdict("period-histogram", "measured periods", real(tails(0.0, se=0.02))) is False
+    assert verdict("period-histogram", "measured periods", real(tails(0.05))) is None
     assert verdict("period-histogram", "measured periods", real(tails(0.5), False)) is None
 
     def h(x, se=0.02):
@@ -298,7 +313,8 @@ def test_simulated_tails_over_seeds():
 
     c = "Maxwell–Boltzmann simulation"
     assert verdict("period-histogram", c, seeds(n, (0.30, 0.35, 0.40))) is True
-    assert verdict("period-histogram", c, seeds(n, (0.0, 0.05, -0.05))) is False
+    assert verdict("period-histogram", c, seeds(n, (0.0, 0.01, -0.01))) is False
+    assert verdict("period-histogram", c, seeds(n, (0.0, 0.3, -0.1))) is None
     assert verdict("period-histogram", c, n(0.3)) is None  # one run: correlated periods
 
 
@@ -328,14 +344,16 @@ def test_dimension_claims_separate_one_point_two_from_one_point_two_seven():
 
 
 def test_dimension_starts_at_one_and_stays_below_brownian():
-    c = "starts from 1"
-    assert verdict("dimension-vs-length", c, [mb(1.3, d4=x) for x in (1.0, 1.02, 0.98)]) is True
-    assert verdict("dimension-vs-length", c, [mb(1.3, d4=x) for x in (1.3, 1.32, 1.28)]) is False
+    # at 4 periods D is the estimator's, not the curve's: never judged
+    v = claim("dimension-vs-length", "starts from 1").evaluate([mb(1.3, d4=1.0)] * 3)
+    assert v.reproduced is None and "box levels" in v.reason
     c = "below Brownian"
     low = [mb(x, gauss=x + 0.05) for x in (1.30, 1.31, 1.29)]
-    brown = [mb(x, gauss=1.3) for x in (1.49, 1.52, 1.50)]
+    brown = [mb(x, gauss=1.3) for x in (1.50, 1.51, 1.505)]
     assert verdict("dimension-vs-length", c, low) is True
     assert verdict("dimension-vs-length", c, brown) is False
+    unsure = [mb(x, gauss=1.3) for x in (1.30, 1.45, 1.40)]
+    assert verdict("dimension-vs-length", c, unsure) is None
     # the measured part counts only with a recording
     with_meas = [{**n, "measured": {"converged_dimension": 1.6, "converged_dimension_stderr": 0.01}}
                  for n in low]  # fmt: skip

@@ -374,20 +374,29 @@ def dimension(
     return stat
 
 
-def segments_stat(key: str) -> Callable[[Numbers], Stat | NotJudged]:
-    """A number of the MB model's segments cover (the curve as plotted)."""
+def starts_at_one(seeds: list[Numbers]) -> Verdict:
+    """Not judged: at a few periods D is set by the box counting, not by the curve."""
+    pts = _mean_of(seeds, "Maxwell–Boltzmann", "dimension_at_shortest_length")
+    seg = _mean_of(seeds, "Maxwell–Boltzmann", "segments_cover", "dimension_at_shortest_length")
+    rule = "not testable with box counting: a record of a few periods spans one or two box levels"
+    reason = (
+        "at 4 periods the count spans one or two box levels, so D there is fixed by the "
+        f"estimator, not by the curve: {_fmt(pts)} with the points cover, {_fmt(seg)} with the "
+        "segments cover, for the same records"
+    )
+    return Verdict(
+        f"D(4 periods) {_fmt(pts)} (points), {_fmt(seg)} (segments)",
+        "",
+        None,
+        _note(rule, reason),
+        seeds=len(seeds),
+        reason=reason,
+        rule=rule,
+    )
 
-    def stat(n: Numbers) -> Stat | NotJudged:
-        d = _g(n, "Maxwell–Boltzmann", "segments_cover", key)
-        return Stat(d) if _finite(d) else NotJudged("no dimension")
 
-    return stat
-
-
-def dimension_growth(n: Numbers) -> Stat | NotJudged:
-    a = _g(n, "Maxwell–Boltzmann", "segments_cover", "dimension_at_shortest_length")
-    b = _g(n, "Maxwell–Boltzmann", "segments_cover", "converged_dimension")
-    return Stat(b - a) if _finite(a, b) else NotJudged("no dimension")
+def _fmt(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.3f}"
 
 
 def self_similarity_parts() -> tuple[Part, ...]:
@@ -404,8 +413,10 @@ def self_similarity_parts() -> tuple[Part, ...]:
         return Stat(v[0] - v[2], math.hypot(v[1], v[3])) if _finite(*v) else NotJudged("no D")
 
     return (
-        Part("D(whole) − 1", rough("whole"), Above(0.05), "the whole is rough (a line has D = 1)"),
-        Part("D(part) − 1", rough("part"), Above(0.05), "the magnified part is rough"),
+        Part(
+            "D(whole) − 1", rough("whole"), Above(0.05, 0.05), "the whole is rough (a line: D = 1)"
+        ),
+        Part("D(part) − 1", rough("part"), Above(0.05, 0.05), "the magnified part is rough"),
         Part("D(whole) − D(part)", diff, Within(0.0, 0.0, 0.15), "the part looks like the whole"),
     )
 
@@ -490,7 +501,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "ln width ratio",
                 width_order,
-                Above(0.0),
+                Above(0.0, 0.02),
                 "relative width of the minimum (in ln M_F0, from the curvature of T at the "
                 "minimum) at Q = 1000 over 2000 and 2000 over 4000; the less certain of the two",
             ),
@@ -577,7 +588,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "log10 shift",
                 boundary_shift,
-                Above(0.0),
+                Above(0.0, 0.05),
                 "log10 of the start of region 3 (saturation) at Q = 1000 over that at "
                 "Q = 4000 (the end of region 1 moves as 1/Q by construction and is not used)",
                 needs_seeds="a breakpoint located on a grid has no within-run error",
@@ -625,7 +636,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "min ln σ ratio",
                 width_ordering("Q", ("750", "1500", "3000")),
-                Above(0.0),
+                Above(0.0, 0.05),
                 "smallest ln(σ_T(Q)/σ_T(2Q)) over Q = 750, 1500, 3000",
                 needs_seeds=CORRELATED,
             ),
@@ -640,7 +651,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "min ln σ ratio",
                 width_ordering("kT", ("1.8", "0.9", "0.45")),
-                Above(0.0),
+                Above(0.0, 0.05),
                 "smallest ln(σ_T(2kT)/σ_T(kT)) over kT = 0.45, 0.9, 1.8",
                 needs_seeds=CORRELATED,
             ),
@@ -684,7 +695,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "mean − 1.8 s",
                 measured_stat("mean_period_s", "mean_period_stderr_s", offset=1.8),
-                Above(0.0),
+                Above(0.0, 1e-4),
                 "mean period of the recording minus 1.8 s (error corrected for correlated periods)",
                 fmt=".3g",
             ),
@@ -699,7 +710,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "excess kurtosis",
                 tails("measured"),
-                Above(0.0),
+                Above(0.0, 0.1),
                 "excess kurtosis of the recording's periods (error corrected for correlated "
                 "periods)",
             ),
@@ -714,7 +725,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "excess kurtosis",
                 tails("simulated"),
-                Above(0.0),
+                Above(0.0, 0.1),
                 "excess kurtosis of the LEGO model's periods (MB noise)",
                 needs_seeds=CORRELATED,
             ),
@@ -738,24 +749,7 @@ CLAIMS: list[Claim] = [
         "D starts from 1 and grows with the length of the record",
         "1 → plateau",
         "simulation",
-        (
-            Part(
-                "D(4 periods)",
-                segments_stat("dimension_at_shortest_length"),
-                Within(0.85, 1.15, 0.15),
-                "box-counting D of the MB model's E_T over 4 periods, within 0.15 of 1, "
-                "counted on the curve as plotted (segments cover: the paper's 'two periods "
-                "make a straight line'; 4 points cannot fill boxes like a line)",
-                needs_seeds="window spread is not a standard error",
-            ),
-            Part(
-                "growth",
-                dimension_growth,
-                Above(0.0),
-                "converged D minus D over 4 periods (segments cover)",
-                needs_seeds="window spread is not a standard error",
-            ),
-        ),
+        custom=starts_at_one,
     ),
     Claim(
         "dimension-vs-length",
@@ -802,7 +796,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "D MB",
                 dimension("Maxwell–Boltzmann"),
-                Below(1.5),
+                Below(1.5, 0.05),
                 "converged D of the MB model",
                 fmt=".3f",
                 needs_seeds="window spread is not a standard error",
@@ -810,7 +804,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "D Gaussian",
                 dimension("Gaussian"),
-                Below(1.5),
+                Below(1.5, 0.05),
                 "converged D with Gaussian noise",
                 fmt=".3f",
                 needs_seeds="window spread is not a standard error",
@@ -818,7 +812,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "D measured",
                 dimension("measured"),
-                Below(1.5),
+                Below(1.5, 0.05),
                 "converged D of the recording (window spread as its error; only with --recording)",
                 fmt=".3f",
                 measured=True,

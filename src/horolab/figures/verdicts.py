@@ -166,28 +166,53 @@ class Nearer:
 
 @dataclass(frozen=True)
 class Above:
-    """Significantly above ``lo``: the lower end of the 95 % interval exceeds it."""
+    """An effect above ``lo``: ``True`` if the whole 95 % interval lies above ``lo``.
+
+    ``False`` if the interval lies below ``lo + resolution`` (any effect is smaller than
+    ``resolution``, or of the other sign); ``None`` otherwise (the run cannot tell).
+    """
 
     lo: float
+    resolution: float
 
     def __call__(self, value: float, se: float, crit: float) -> bool | None:
-        return value - crit * se > self.lo
+        half = crit * se
+        if value - half > self.lo:
+            return True
+        if value + half < self.lo + self.resolution:
+            return False
+        return None
 
     def words(self, scale: str = "") -> str:
-        return f"{scale}the 95 % interval lies above {self.lo:.4g}"
+        return (
+            f"{scale}the 95 % interval lies above {self.lo:.4g} (no: it lies below "
+            f"{self.lo + self.resolution:.4g}; else not judged)"
+        )
 
 
 @dataclass(frozen=True)
 class Below:
-    """Significantly below ``hi``: the upper end of the 95 % interval is under it."""
+    """Below ``hi``: ``True`` if the whole 95 % interval lies below ``hi``.
+
+    ``False`` if it lies above ``hi − resolution``; ``None`` otherwise.
+    """
 
     hi: float
+    resolution: float
 
     def __call__(self, value: float, se: float, crit: float) -> bool | None:
-        return value + crit * se < self.hi
+        half = crit * se
+        if value + half < self.hi:
+            return True
+        if value - half > self.hi - self.resolution:
+            return False
+        return None
 
     def words(self, scale: str = "") -> str:
-        return f"{scale}the 95 % interval lies below {self.hi:.4g}"
+        return (
+            f"{scale}the 95 % interval lies below {self.hi:.4g} (no: it lies above "
+            f"{self.hi - self.resolution:.4g}; else not judged)"
+        )
 
 
 def combine(parts: Sequence[bool | None]) -> bool | None:
