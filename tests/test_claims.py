@@ -70,6 +70,7 @@ def test_decision_rules_on_both_sides():
     assert near(1.21, 0.005, 2.0) is True
     assert near(1.25, 0.005, 2.0) is False  # nearer 1.27
     assert near(1.235, 0.01, 2.0) is None  # reaches both
+    assert near(1.45, 0.1, 2.0) is None  # far off, but too uncertain to say
     up = Above(0.0, resolution=0.1)
     assert up(0.3, 0.1, 2.0) is True
     assert up(0.0, 0.02, 2.0) is False  # any effect is below the resolution

@@ -226,6 +226,9 @@ def width_order(n: Numbers) -> Stat | NotJudged:
 # --- Fig. 5 and 6 ----------------------------------------------------------------------
 
 MIN_REGION2_POINTS = 5
+#: A slope is judged only when known to ±0.03 (95 %): the 0.4.0 slopes were 0.05–0.09
+#: short of 1, so a looser interval would call them linear for lack of precision.
+SLOPE_PRECISION = 0.03
 
 
 def slope(curve: str) -> Callable[[Numbers], Stat | NotJudged]:
@@ -517,7 +520,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "slope",
                 slope("Q=4000"),
-                Within(1.0, 1.0, 0.1),
+                Within(1.0, 1.0, SLOPE_PRECISION),
                 "log–log slope of N against ΔS in region 2 (region 3 split off by a "
                 "bootstrapped sup-F breakpoint test)",
             ),
@@ -533,7 +536,7 @@ CLAIMS: list[Claim] = [
             Part(
                 "slope",
                 slope("Q=1000"),
-                Within(1.0, 1.0, 0.1),
+                Within(1.0, 1.0, SLOPE_PRECISION),
                 "log–log slope of N against ΔS in region 2 (region 3 split off by a "
                 "bootstrapped sup-F breakpoint test)",
             ),

@@ -142,8 +142,9 @@ class Nearer:
 
     For a value the paper prefers over a rival (D ≈ 1.2 for Maxwell–Boltzmann noise
     against 1.27 for Gaussian noise): ``True`` when the 95 % interval, widened by
-    ``tol``, reaches ``target`` but not ``rival``; ``None`` when it reaches both (the run
-    cannot tell them apart); ``False`` when it does not reach ``target``.
+    ``tol``, reaches ``target`` but not ``rival``; ``None`` when it reaches both, or when
+    the 95 % half-width alone exceeds half the distance between them (the run cannot
+    tell them apart); ``False`` when it does not reach ``target``.
     """
 
     target: float
@@ -151,6 +152,8 @@ class Nearer:
     tol: float
 
     def __call__(self, value: float, se: float, crit: float) -> bool | None:
+        if crit * se > abs(self.target - self.rival) / 2:
+            return None
         half = crit * se + self.tol
         agrees = abs(value - self.target) <= half
         if agrees and abs(value - self.rival) <= half:
@@ -160,7 +163,8 @@ class Nearer:
     def words(self, scale: str = "") -> str:
         return (
             f"{scale}the 95 % interval widened by {self.tol:.3g} reaches {self.target:.4g} "
-            f"and not {self.rival:.4g}; not judged if it reaches both"
+            f"and not {self.rival:.4g}; not judged if it reaches both or its half-width "
+            f"exceeds {abs(self.target - self.rival) / 2:.3g}"
         )
 
 
