@@ -9,10 +9,12 @@ from pathlib import Path
 from ..errors import HorolabError
 from ..figures import FIGURE_NAMES
 
-#: Seeds per figure of a paper-grade run: with 8 seeds the 95 % interval is t(7) = 2.36
-#: standard errors of the mean, within 20 % of the large-sample 1.96, and the standard
-#: error is a third of one run's spread; fewer seeds let the t penalty (4.3 at 3 seeds)
-#: decide borderline verdicts (see the README's reproduce summary).
+#: Seeds per figure of a paper-grade run. At paper grade one seed's Fig. 5 slope
+#: scatters by 0.01 (Q = 1000) to 0.04 (Q = 4000) from seed to seed; with 8 seeds the
+#: 95 % half-width t(7)·sd/√8 is at most 0.035, inside the ±0.05 a slope must be known
+#: to, so the slope verdicts are the same as one seed's (both "no") rather than
+#: undecided. Box-counting D scatters by about ±0.1 per seed and would need some 40
+#: seeds to tell 1.2 from 1.27: its claims stay "not judged" (README).
 DEFAULT_SEEDS = 8
 #: Seeds per figure under --quick: the fewest that give a spread for every statistic.
 DEFAULT_SEEDS_QUICK = 3

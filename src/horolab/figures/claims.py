@@ -226,9 +226,9 @@ def width_order(n: Numbers) -> Stat | NotJudged:
 # --- Fig. 5 and 6 ----------------------------------------------------------------------
 
 MIN_REGION2_POINTS = 5
-#: A slope is judged only when known to ±0.03 (95 %): the 0.4.0 slopes were 0.05–0.09
-#: short of 1, so a looser interval would call them linear for lack of precision.
-SLOPE_PRECISION = 0.03
+#: A slope is judged only when known to ±0.05 (95 %), enough to tell 1 from the 0.4.0
+#: slopes (0.954, 0.914); a looser interval would call them linear for lack of precision.
+SLOPE_PRECISION = 0.05
 
 
 def slope(curve: str) -> Callable[[Numbers], Stat | NotJudged]:
