@@ -142,8 +142,9 @@ class Nearer:
 
     For a value the paper prefers over a rival (D ≈ 1.2 for Maxwell–Boltzmann noise
     against 1.27 for Gaussian noise): ``True`` when the 95 % interval, widened by
-    ``tol``, reaches ``target`` but not ``rival``; ``None`` when it reaches both (the run
-    cannot tell them apart); ``False`` when it does not reach ``target``.
+    ``tol``, reaches ``target`` but not ``rival``; ``None`` when it reaches both, or when
+    the 95 % half-width alone exceeds half the distance between them (the run cannot
+    tell them apart); ``False`` when it does not reach ``target``.
     """
 
     target: float
@@ -151,6 +152,8 @@ class Nearer:
     tol: float
 
     def __call__(self, value: float, se: float, crit: float) -> bool | None:
+        if crit * se > abs(self.target - self.rival) / 2:
+            return None
         half = crit * se + self.tol
         agrees = abs(value - self.target) <= half
         if agrees and abs(value - self.rival) <= half:
@@ -160,34 +163,60 @@ class Nearer:
     def words(self, scale: str = "") -> str:
         return (
             f"{scale}the 95 % interval widened by {self.tol:.3g} reaches {self.target:.4g} "
-            f"and not {self.rival:.4g}; not judged if it reaches both"
+            f"and not {self.rival:.4g}; not judged if it reaches both or its half-width "
+            f"exceeds {abs(self.target - self.rival) / 2:.3g}"
         )
 
 
 @dataclass(frozen=True)
 class Above:
-    """Significantly above ``lo``: the lower end of the 95 % interval exceeds it."""
+    """An effect above ``lo``: ``True`` if the whole 95 % interval lies above ``lo``.
+
+    ``False`` if the interval lies below ``lo + resolution`` (any effect is smaller than
+    ``resolution``, or of the other sign); ``None`` otherwise (the run cannot tell).
+    """
 
     lo: float
+    resolution: float
 
     def __call__(self, value: float, se: float, crit: float) -> bool | None:
-        return value - crit * se > self.lo
+        half = crit * se
+        if value - half > self.lo:
+            return True
+        if value + half < self.lo + self.resolution:
+            return False
+        return None
 
     def words(self, scale: str = "") -> str:
-        return f"{scale}the 95 % interval lies above {self.lo:.4g}"
+        return (
+            f"{scale}the 95 % interval lies above {self.lo:.4g} (no: it lies below "
+            f"{self.lo + self.resolution:.4g}; else not judged)"
+        )
 
 
 @dataclass(frozen=True)
 class Below:
-    """Significantly below ``hi``: the upper end of the 95 % interval is under it."""
+    """Below ``hi``: ``True`` if the whole 95 % interval lies below ``hi``.
+
+    ``False`` if it lies above ``hi − resolution``; ``None`` otherwise.
+    """
 
     hi: float
+    resolution: float
 
     def __call__(self, value: float, se: float, crit: float) -> bool | None:
-        return value + crit * se < self.hi
+        half = crit * se
+        if value + half < self.hi:
+            return True
+        if value - half > self.hi - self.resolution:
+            return False
+        return None
 
     def words(self, scale: str = "") -> str:
-        return f"{scale}the 95 % interval lies below {self.hi:.4g}"
+        return (
+            f"{scale}the 95 % interval lies below {self.hi:.4g} (no: it lies above "
+            f"{self.hi - self.resolution:.4g}; else not judged)"
+        )
 
 
 def combine(parts: Sequence[bool | None]) -> bool | None:
