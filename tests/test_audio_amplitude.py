@@ -109,16 +109,23 @@ def test_beat_sounds_refuse_impossible_watches(kwargs, message):
 
 
 @pytest.mark.parametrize(
-    ("bph", "amplitude_deg", "lift_deg"),
-    [(18000, 180.0, 58.0), (28800, 290.0, 52.0), (36000, 320.0, 44.0)],
+    ("bph", "amplitude_deg", "lift_deg", "seed"),
+    [
+        (18000, 180.0, 58.0, 1),
+        (28800, 290.0, 52.0, 1),
+        (36000, 320.0, 44.0, 1),
+        (28800, 180, 58, 513),
+    ],
 )
-def test_amplitude_within_two_percent_at_20_db(tmp_path, bph, amplitude_deg, lift_deg):
+def test_amplitude_within_two_percent_at_20_db(tmp_path, bph, amplitude_deg, lift_deg, seed):
+    # the last case: a long lift (12.9 ms), where the robust method times one side's beats
+    # now on the unlock, now on the drop; that side is left out of the amplitude
     path = tmp_path / "watch.wav"
-    truth = watch(path, bph, amplitude_deg, lift_deg)
+    truth = watch(path, bph, amplitude_deg, lift_deg, seconds=30.0, seed=seed)
     r = listen(path, lift_angle_deg=lift_deg, progress=False)
     a = r.amplitude
     assert a.amplitude_reason is None
-    assert a.amplitude_beats >= 0.95 * r.summary.beats_found
+    assert a.amplitude_beats >= 0.45 * r.summary.beats_found
     assert abs(a.amplitude_deg / amplitude_deg - 1) < 0.02
     # lift time: within 4 standard errors of the mean, plus the onset's resolution on
     # a ×16 up-sampled template (1/16 sample, 1.4 µs at 44.1 kHz) for each of two sounds

@@ -96,7 +96,6 @@ def test_text_updates_are_one_line_each(monkeypatch, capsys, watch):
     ],
 )
 def test_bad_live_options(monkeypatch, capsys, watch, argv, message):
-    pytest.importorskip("horolab")
     if "--device" in argv and "FILE" not in argv:
         try:
             import sounddevice  # noqa: F401

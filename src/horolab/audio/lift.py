@@ -101,6 +101,9 @@ class LiftSettings:
     sound_pre_s, sound_post_s : template extent before and after a sound's envelope peak.
     slack_s, slack_fraction : timing search half-width around a sound's expected place:
         the larger of ``slack_s`` and ``slack_fraction`` × the mean lift time.
+    consistency_fraction, consistency_share : a side's lift times are used only when this
+        share of its beats lie within this fraction of their median (else its beats were
+        timed on different sounds); the two sides' medians must agree to the same fraction.
     onset_levels, min_quality_fraction, min_quality, amplitude_range : as for the beats
         (:class:`~horolab.audio.detect_robust.RobustSettings`).
     """
@@ -117,6 +120,8 @@ class LiftSettings:
     first_slack_s: float = 0.0002
     slack_s: float = 0.0003
     slack_fraction: float = 0.15
+    consistency_fraction: float = 0.05
+    consistency_share: float = 0.8
     onset_levels: tuple[float, float] = (0.2, 0.4)
     min_quality_fraction: float = 0.6
     min_quality: float = 0.2
@@ -256,6 +261,42 @@ def measure_lift(
     if not np.isfinite(lift).any():
         return _unresolved(
             n, "the sounds inside a beat cannot be separated: no beat matched both", sounds, diag
+        )
+    # Each side's beats must agree on their lift time: a side whose beats are timed on
+    # different sounds (its beat times refer now to the first, now to the last sound)
+    # gives a mixture, and is left out rather than averaged.
+    consistent = {}
+    for side in (1, -1):
+        m = (beats.side == side) & np.isfinite(lift)
+        lt = lift[m]
+        if lt.size == 0:
+            consistent[side] = None
+            continue
+        med = float(np.median(lt))
+        close = np.abs(lt - med) <= max(st.consistency_fraction * med, 20.0 / fs)
+        consistent[side] = med if close.mean() >= st.consistency_share else None
+        if consistent[side] is None:
+            lift[beats.side == side] = np.nan
+    diag["side_lift_time_s"] = {str(k): v for k, v in consistent.items()}
+    diag["first_sound_offset_spread_s"] = (
+        float(max(t[2] for t in templates.values()) - min(t[2] for t in templates.values())) / fs
+    )
+    good = [v for v in consistent.values() if v is not None]
+    if not good:
+        return _unresolved(
+            n,
+            "the beats' sounds are not timed consistently (the beat times refer to different "
+            "sounds in different beats)",
+            sounds,
+            diag,
+        )
+    if len(good) == 2 and abs(good[0] - good[1]) > st.consistency_fraction * min(good):
+        return _unresolved(
+            n,
+            f"the two sides' lift times disagree ({1e3 * good[0]:.3f} and "
+            f"{1e3 * good[1]:.3f} ms): different sounds were timed on each side",
+            sounds,
+            diag,
         )
     return LiftMeasurement(lift_time_s=lift, sounds=sounds, reason=None, diagnostics=diag)
 

@@ -370,6 +370,16 @@ def run(args: argparse.Namespace) -> int:
         if long_run is not None:
             print(format_long_run(long_run))
     s = result.summary
+    spread = (
+        None if result.lift is None else result.lift.diagnostics.get("first_sound_offset_spread_s")
+    )
+    if spread is not None and spread > 5e-4:
+        print(
+            "horolab: note: the two sides' beat times refer to different sounds of the beat "
+            f"({1e3 * spread:.2f} ms apart): the beat error may be off by up to "
+            f"{0.5e3 * spread:.2f} ms",
+            file=sys.stderr,
+        )
     if (
         s.nominal_source != "given"
         and math.isfinite(s.rate_s_per_day)
