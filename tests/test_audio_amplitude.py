@@ -118,8 +118,9 @@ def test_beat_sounds_refuse_impossible_watches(kwargs, message):
     ],
 )
 def test_amplitude_within_two_percent_at_20_db(tmp_path, bph, amplitude_deg, lift_deg, seed):
-    # the last case: a long lift (12.9 ms), where the robust method times one side's beats
-    # now on the unlock, now on the drop; that side is left out of the amplitude
+    # the last case: a long lift (12.9 ms), where the robust method's templates of the two
+    # sides are aligned on different sounds (unlock, drop); the beats are then referred to
+    # their first sound
     path = tmp_path / "watch.wav"
     truth = watch(path, bph, amplitude_deg, lift_deg, seconds=30.0, seed=seed)
     r = listen(path, lift_angle_deg=lift_deg, progress=False)
@@ -131,6 +132,10 @@ def test_amplitude_within_two_percent_at_20_db(tmp_path, bph, amplitude_deg, lif
     # a ×16 up-sampled template (1/16 sample, 1.4 µs at 44.1 kHz) for each of two sounds
     se_ms = a.lift_time_ms_sd / math.sqrt(a.amplitude_beats)
     assert abs(a.lift_time_ms - 1e3 * truth.lift_time_s) < 4 * se_ms + 2 * 1e3 / (16 * FS)
+    # the beats refer to the same sound on both sides: the beat error is the true one, to
+    # its standard error and the onset resolution of the two sides' templates
+    s = r.summary
+    assert abs(s.beat_error_ms - 0.4) < 4 * s.beat_error_uncertainty_ms + 2 * 1e3 / (16 * FS)
     # the per-beat values are what the summary averages
     ok = r.beats.accepted & np.isfinite(r.beats.amplitude_deg)
     assert np.mean(r.beats.amplitude_deg[ok]) == pytest.approx(a.amplitude_deg, rel=1e-12)

@@ -245,7 +245,7 @@ def measure_lift(
         if t1 is None or t2 is None:
             return _unresolved(n, f"too few complete beats of side {side:+d}", sounds)
         templates[side] = (t1, t2, first - before, last - before)
-    lift, counts = _time_sounds(span, beats, anchor, templates, sos, st, pad, beat_s)
+    lift, counts, t_first = _time_sounds(span, beats, anchor, templates, sos, st, pad, beat_s)
     diag = {
         "templates": {
             str(s): {
@@ -278,6 +278,12 @@ def measure_lift(
         if consistent[side] is None:
             lift[beats.side == side] = np.nan
     diag["side_lift_time_s"] = {str(k): v for k, v in consistent.items()}
+    # where, after each side's beat times, its first sound starts (its median offset)
+    first_offset: dict[str, float | None] = {}
+    for side in (1, -1):
+        d = (t_first - beats.time_s)[(beats.side == side) & np.isfinite(lift)]
+        first_offset[str(side)] = float(np.median(d)) if d.size else None
+    diag["first_sound_offset_s"] = first_offset
     diag["first_sound_offset_spread_s"] = (
         float(max(t[2] for t in templates.values()) - min(t[2] for t in templates.values())) / fs
     )
@@ -346,7 +352,7 @@ def _time_sounds(
     st: LiftSettings,
     pad0: int,
     beat_s: float,
-) -> tuple[np.ndarray, dict[str, int]]:
+) -> tuple[np.ndarray, dict[str, int], np.ndarray]:
     """Stream the span and time the first and last sound of every accepted beat."""
     fs = span.sample_rate_hz
     n = len(beats)
@@ -391,7 +397,7 @@ def _time_sounds(
         "last": int(np.isfinite(t_last).sum()),
         "both": int(np.isfinite(lift).sum()),
     }
-    return lift, counts
+    return lift, counts, t_first
 
 
 @dataclass(frozen=True)

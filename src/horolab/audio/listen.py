@@ -16,7 +16,14 @@ from typing import Any
 import numpy as np
 
 from ..errors import HorolabError
-from .beats import BeatSummary, BeatTable, PeriodTable, same_side_periods, summarize
+from .beats import (
+    BeatSummary,
+    BeatTable,
+    PeriodTable,
+    make_beat_table,
+    same_side_periods,
+    summarize,
+)
 from .detect_paper import PaperSettings, detect_paper
 from .detect_robust import RobustSettings, detect_robust
 from .lift import (
@@ -196,6 +203,23 @@ def listen(
     amp_summary, amp = summarize_amplitude(
         lift_m, summary.mean_period_s, lift_angle_deg, calibre_name, beats.accepted
     )
+    if lift_m is not None and lift_m.reason is None and method == "robust":
+        # a watch: refer every beat to the onset of its first sound (the unlock), as a
+        # timegrapher does, when the two sides' templates were aligned on different sounds
+        off = lift_m.diagnostics.get("first_sound_offset_s", {})
+        o_plus, o_minus = off.get("1"), off.get("-1")
+        if o_plus is not None and o_minus is not None and abs(o_plus - o_minus) > 5e-4:
+            b = beats
+            t = b.time_s + np.where(b.side == 1, o_plus, o_minus)
+            beats = make_beat_table(t, b.side, b.beat_number, b.quality, b.amplitude, b.rejected)
+            periods = same_side_periods(beats, 1)
+            summary = summarize(
+                beats, periods, method, nominal_period_s, beats_missed=det.beats_missed
+            )
+            lift_m.diagnostics["beat_times_shifted_to_first_sound_s"] = {"1": o_plus, "-1": o_minus}
+            amp_summary, amp = summarize_amplitude(
+                lift_m, summary.mean_period_s, lift_angle_deg, calibre_name, beats.accepted
+            )
     if lift_m is not None:
         beats = replace(beats, lift_time_s=lift_m.lift_time_s, amplitude_deg=amp)
     return ListenResult(

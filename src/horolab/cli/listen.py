@@ -373,7 +373,10 @@ def run(args: argparse.Namespace) -> int:
     spread = (
         None if result.lift is None else result.lift.diagnostics.get("first_sound_offset_spread_s")
     )
-    if spread is not None and spread > 5e-4:
+    shifted = result.lift is not None and (
+        "beat_times_shifted_to_first_sound_s" in result.lift.diagnostics
+    )
+    if spread is not None and spread > 5e-4 and not shifted:
         print(
             "horolab: note: the two sides' beat times refer to different sounds of the beat "
             f"({1e3 * spread:.2f} ms apart): the beat error may be off by up to "
