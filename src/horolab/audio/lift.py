@@ -25,6 +25,11 @@ Steps (after the beats are timed; each reads short pieces or streams in blocks):
    its last, and its amplitude follows with the measured period.
 
 The period used is the balance's own (two mean beat intervals), not the nominal one.
+Each side's beats must agree on their lift time (a side timed now on one sound, now on
+another is left out) and the two sides must agree with each other. The median offset
+of each side's first sound from its beat times is kept (``first_sound_offset_s``):
+:func:`~horolab.audio.listen.listen` uses it to refer the beats to their first sound
+when the two sides' beat times refer to different sounds.
 """
 
 from __future__ import annotations
