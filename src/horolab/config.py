@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +18,7 @@ from .errors import HorolabError
 from .model import Clock, Environment, Integration, Pendulum
 from .model.escapements import ESCAPEMENTS
 from .model.noise import NOISES
+from .presets import preset_names, preset_text
 
 #: Sections without a kind, and their classes.
 PLAIN_SECTIONS: dict[str, type] = {
@@ -70,7 +71,20 @@ def _build(section: str, cls: type, values: dict[str, Any]) -> Any:
 
 
 def clock_from_config(config: dict[str, Any]) -> Clock:
-    """Build and validate a :class:`Clock` from a configuration dict."""
+    """Build and validate a :class:`Clock` from a configuration dict.
+
+    Parameters
+    ----------
+    config : dict
+        TOML-shaped sections (``pendulum``, ``escapement``, ``noise``, ``integration``,
+        ``environment``), SI units; missing sections and keys take their defaults.
+
+    Returns
+    -------
+    Clock
+        The validated model; a bad section, key or value raises
+        :class:`~horolab.errors.HorolabError` naming it.
+    """
     if not isinstance(config, dict):
         raise HorolabError("a configuration must be a table of sections")
     unknown = [s for s in config if s not in SECTIONS]
@@ -95,7 +109,18 @@ def clock_from_config(config: dict[str, Any]) -> Clock:
 
 
 def clock_to_config(clock: Clock) -> dict[str, Any]:
-    """The full configuration dict of ``clock`` (every field, None values left out)."""
+    """The full configuration dict of ``clock`` (every field, None values left out).
+
+    Parameters
+    ----------
+    clock : Clock
+        The model.
+
+    Returns
+    -------
+    dict
+        Sections as :func:`clock_from_config` takes them (the two round-trip).
+    """
     out: dict[str, Any] = {}
     for section in SECTIONS:
         obj = getattr(clock, section)
@@ -110,18 +135,23 @@ def clock_to_config(clock: Clock) -> dict[str, Any]:
     return out
 
 
-def preset_names() -> list[str]:
-    """Names of the built-in presets."""
-    files = resources.files("horolab") / "presets"
-    return sorted(p.name[: -len(".toml")] for p in files.iterdir() if p.name.endswith(".toml"))
-
-
 def load_preset(name: str) -> dict[str, Any]:
-    """The configuration dict of a built-in preset."""
+    """The configuration dict of a built-in preset.
+
+    Parameters
+    ----------
+    name : str
+        ``"fig5"`` or ``"lego"`` (the files in ``horolab/presets``).
+
+    Returns
+    -------
+    dict
+        The preset's sections, without its notes.
+    """
     names = preset_names()
     if name not in names:
         raise HorolabError(f"preset {name!r} does not exist; presets: {', '.join(names)}")
-    text = (resources.files("horolab") / "presets" / f"{name}.toml").read_text("utf-8")
+    text = preset_text(name)
     return _strip_notes(tomllib.loads(text))
 
 
@@ -160,6 +190,19 @@ def apply_set(config: dict[str, Any], assignment: str) -> dict[str, Any]:
 
     Setting a section's ``kind`` drops the keys that only the old kind had; a key
     that no kind of that section has is an error.
+
+    Parameters
+    ----------
+    config : dict
+        A configuration (not modified).
+    assignment : str
+        ``"section.key=value"``, as ``--set`` takes it; the value is parsed as TOML
+        (a number, ``true``, a quoted or bare string).
+
+    Returns
+    -------
+    dict
+        The new configuration.
     """
     if "=" not in assignment or "." not in assignment.split("=", 1)[0]:
         raise HorolabError(f"--set {assignment!r}: expected section.key=value")
@@ -221,3 +264,32 @@ def resolve_config(
         cfg = apply_set(cfg, s)
     clock_from_config(cfg)
     return cfg
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if value != value or value in (float("inf"), float("-inf")):
+            raise HorolabError(f"{value!r} cannot be written to a configuration file")
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    raise HorolabError(f"{value!r} cannot be written to a configuration file")
+
+
+def config_to_toml(config: dict[str, Any], header: str = "") -> str:
+    """A configuration as TOML text that :func:`load_config_file` reads back unchanged.
+
+    ``header`` lines are written first as comments.
+    """
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    for section in SECTIONS:
+        values = config.get(section)
+        if not values:
+            continue
+        lines += ["", f"[{section}]"]
+        lines += [f"{k} = {_toml_value(v)}" for k, v in values.items() if v is not None]
+    return "\n".join(lines).lstrip("\n") + "\n"

@@ -14,11 +14,12 @@ import os
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from .errors import HorolabError, require
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def sidecar_path(path: str | os.PathLike[str]) -> Path:
@@ -37,6 +38,65 @@ def check_writable(path: str | os.PathLike[str], force: bool) -> Path:
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise HorolabError(f"folder {parent} does not exist")
+    return p
+
+
+def check_output(
+    path: str | os.PathLike[str],
+    force: bool = False,
+    option: str | None = None,
+    sidecar: bool = False,
+) -> Path:
+    """Check, before the long work, that ``path`` (and its sidecar) can be written.
+
+    Beyond :func:`check_writable` (new or ``force``, not a folder, folder exists) a
+    temporary file is made and removed in the folder, so that a read-only or
+    full file system, a missing permission or a name too long fails now, not after
+    the run. ``option`` (``"--out"``) starts the message, which names the path.
+    """
+    label = f"{option} " if option else ""
+    if "\0" in os.fspath(path):
+        raise HorolabError(f"{label}{os.fspath(path)!r}: a file name cannot hold a NUL byte")
+    p = Path(path)
+    try:
+        check_writable(p, force)
+        if sidecar:
+            check_writable(sidecar_path(p), force)
+    except HorolabError as exc:
+        raise HorolabError(f"{label}{exc}") from None
+    except OSError as exc:  # e.g. a name too long to look up
+        raise HorolabError(f"{label}{p}: cannot be written ({exc.strerror})") from None
+    parent = p.parent if str(p.parent) else Path(".")
+    for name in [p.name, sidecar_path(p).name] if sidecar else [p.name]:
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=parent)
+        except OSError as exc:
+            raise HorolabError(f"{label}{p}: cannot write in {parent} ({exc.strerror})") from None
+        os.close(fd)
+        os.unlink(tmp)
+    return p
+
+
+def check_output_dir(path: str | os.PathLike[str], option: str | None = None) -> Path:
+    """Check, before the long work, that folder ``path`` exists or can be made, and that
+    files can be written in it (the nearest existing folder above it is probed)."""
+    label = f"{option} " if option else ""
+    if "\0" in os.fspath(path):
+        raise HorolabError(f"{label}{os.fspath(path)!r}: a folder name cannot hold a NUL byte")
+    p = Path(path)
+    try:
+        if p.exists() and not p.is_dir():
+            raise HorolabError(f"{label}{p}: exists and is not a folder")
+        probe = p
+        while not probe.exists():
+            probe = probe.parent
+        if not probe.is_dir():
+            raise HorolabError(f"{label}{p}: {probe} is a file, so the folder cannot be made")
+        fd, tmp = tempfile.mkstemp(prefix=".horolab-probe.", suffix=".tmp", dir=probe)
+    except OSError as exc:
+        raise HorolabError(f"{label}{p}: cannot write there ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(tmp)
     return p
 
 
@@ -70,6 +130,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, force: bool = Fal
 
 
 def _jsonable(obj: Any) -> Any:
+    import numpy as np  # numpy is imported where a command needs it, not by ``--help``
+
     if isinstance(obj, Mapping):
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -109,6 +171,8 @@ def write_table(
     With ``sidecar`` the mapping is written as JSON to :func:`sidecar_path`; both
     files are checked for overwriting before either is written.
     """
+    import numpy as np
+
     p = check_writable(path, force)
     if sidecar is not None:
         check_writable(sidecar_path(p), force)
@@ -161,7 +225,7 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """
     p = Path(path)
     if not p.is_file():
-        raise HorolabError(f"{p}: no such file")
+        raise HorolabError(f"{p}: no such file" if not p.exists() else f"{p}: not a file")
     if p.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
 
@@ -170,11 +234,18 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
         except Exception as exc:  # pyarrow raises several types for bad files
             raise HorolabError(f"{p}: not a readable Parquet file ({exc})") from None
         return {n: table.column(n).to_numpy() for n in table.column_names}
+    fast = _read_numeric_csv(p)
+    if fast is not None:
+        return fast
     try:
         with open(p, newline="", encoding="utf-8") as fh:
             rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
     except UnicodeDecodeError:
         raise HorolabError(f"{p}: not a text table (CSV)") from None
+    except csv.Error as exc:  # a field beyond csv.field_size_limit(), a NUL byte, ...
+        raise HorolabError(f"{p}: not a readable CSV table ({exc})") from None
+    except OSError as exc:
+        raise HorolabError(f"{p}: cannot be read ({exc.strerror})") from None
     if not rows:
         raise HorolabError(f"{p}: the file is empty")
     header = [h.strip() for h in rows[0]]
@@ -194,6 +265,76 @@ def read_table(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     return out
 
 
+def numeric_column(
+    table: Mapping[str, np.ndarray], name: str, where: str | os.PathLike[str]
+) -> np.ndarray:
+    """Column ``name`` of a table from :func:`read_table` as float64, or a one-line error
+    naming the file, the column and the first value that is not a number."""
+    import numpy as np
+
+    col = np.asarray(table[name])
+    if col.dtype == object or col.dtype.kind in "USb":
+        for i, v in enumerate(col):
+            if not isinstance(v, (int, float)) and not _is_number(str(v)):
+                raise HorolabError(
+                    f"{where}: column {name!r} must hold numbers (row {i + 1}: {v!r})"
+                )
+    try:
+        return col.astype(np.float64)
+    except (TypeError, ValueError):
+        raise HorolabError(f"{where}: column {name!r} must hold numbers") from None
+
+
+def _read_numeric_csv(p: Path) -> dict[str, np.ndarray] | None:
+    """A plain numeric CSV by pyarrow's parser (compiled, multithreaded: a 10⁶-row
+    period table in a fraction of a second), with the columns :func:`read_table`'s own
+    parser gives; None for anything else (comments, quotes, text, ragged rows, nothing
+    to read), which that parser then reads and, where wrong, describes."""
+    data = p.read_bytes()
+    if not data.strip() or b"#" in data or b'"' in data:
+        return None
+    try:
+        first = data.split(b"\n", 1)[0].decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    header = [h.strip() for h in first.strip().split(",")]
+    numeric_header = all(_is_number(h) for h in header)
+    if numeric_header:
+        names = ["value"] if len(header) == 1 else [f"column{i}" for i in range(len(header))]
+    else:
+        names = header
+    if len(set(names)) != len(names) or not all(names):
+        return None
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    try:
+        table = pacsv.read_csv(
+            pa.py_buffer(data),
+            read_options=pacsv.ReadOptions(
+                column_names=names, skip_rows=0 if numeric_header else 1
+            ),
+            convert_options=pacsv.ConvertOptions(
+                null_values=[""], strings_can_be_null=False, quoted_strings_can_be_null=False
+            ),
+        )
+    except (pa.ArrowInvalid, ValueError):
+        return None
+    out: dict[str, np.ndarray] = {}
+    for name in names:
+        col = table.column(name)
+        if pa.types.is_integer(col.type) and col.null_count == 0:
+            out[name] = col.to_numpy().astype(np.int64, copy=False)
+        elif pa.types.is_integer(col.type) or pa.types.is_floating(col.type):
+            out[name] = col.to_numpy(zero_copy_only=False).astype(np.float64, copy=False)
+        else:
+            return None
+    if table.num_rows == 0:
+        return None
+    return out
+
+
 def _is_number(s: str) -> bool:
     try:
         float(s)
@@ -203,6 +344,8 @@ def _is_number(s: str) -> bool:
 
 
 def _parse_column(col: list[str]) -> np.ndarray:
+    import numpy as np
+
     try:
         if col and all(c.lstrip("-").isdigit() for c in col):
             return np.array([int(c) for c in col], dtype=np.int64)

@@ -12,7 +12,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from ..errors import HorolabError
-from ..io import check_writable, sidecar_path, to_json, write_table
+from ..io import check_output, to_json, write_table
+from .common import check_plot_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -276,12 +277,11 @@ def run(args: argparse.Namespace) -> int:
         raise HorolabError("--resume carries on in a --log FILE.csv; give --log")
     if args.live and not (math.isfinite(args.update_s) and args.update_s >= 2):
         raise HorolabError(f"--update-s {args.update_s} must be a number of seconds >= 2")
-    for path in (args.out, args.periods_out):
+    for option, path in (("--out", args.out), ("--periods-out", args.periods_out)):
         if path:
-            check_writable(path, args.force)
-            check_writable(sidecar_path(path), args.force)
+            check_output(path, args.force, option, sidecar=True)
     if args.plot:
-        check_writable(args.plot, args.force)
+        check_plot_path(args.plot, args.force)
     if args.method == "paper":
         settings = PaperSettings(threshold=args.threshold)
     else:

@@ -18,6 +18,7 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 import secrets
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -28,6 +29,8 @@ import numpy as np
 from .. import __version__
 from ..config import apply_set, clock_from_config, clock_to_config
 from ..errors import HorolabError
+from ..simulate import MAX_STEPS, check_run_size, expected_steps
+from ..validate import size_within
 from .grid import GridAxis, as_axes, grid_error, validate_axis
 
 #: Seeds are integers in [0, 2**63) so that they fit a Parquet int64 column.
@@ -93,7 +96,13 @@ class Plan:
         return [a.key for a in self.axes]
 
     def with_seed(self, seed: int) -> Plan:
-        """The same plan with another seed."""
+        """The same plan with another seed.
+
+        Parameters
+        ----------
+        seed : int
+            The new root seed.
+        """
         points = tuple(
             Point(p.index, p.repeat, p.values, p.config, p.periods, int(seed), p.seed_spawn_key)
             for p in self.points
@@ -157,6 +166,10 @@ def _lookup(config: dict[str, Any], key: str) -> Any:
 _MISSING = object()
 
 
+#: Most runs (points × repeats) one sweep may hold.
+MAX_RUNS = 1_000_000
+
+
 def make_plan(
     base_config: dict[str, Any],
     grid: Iterable[str | GridAxis] | Mapping[str, Sequence[Any]] | None,
@@ -170,6 +183,23 @@ def make_plan(
     values name the ``--grid`` option), then every point of the product is built, so
     a combination that is not a clock fails here too. The grid values are applied in
     axis order after ``base_config``, like ``--set`` options.
+
+    Parameters
+    ----------
+    base_config : dict
+        The configuration the grid is applied to.
+    grid : iterable of str or GridAxis, or mapping of key to values, or None
+        The axes, as for :func:`~horolab.sweep.sweep`; None: the base point alone.
+    periods : int
+        Periods recorded per run (at least 2).
+    seed : int or None
+        Root seed; None draws one (recorded).
+    repeats : int
+        Runs per point (at least 1).
+
+    Returns
+    -------
+    Plan
     """
     if isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 2:
         raise HorolabError(f"periods = {periods!r} must be an integer >= 2")
@@ -182,7 +212,16 @@ def make_plan(
     axes = as_axes(grid)
     for axis in axes:
         validate_axis(base, axis)
+    n_points = math.prod(len(a.values) for a in axes)
+    size_within(
+        f"{n_points} grid points × repeats = {repeats}",
+        n_points * int(repeats),
+        MAX_RUNS,
+        "runs",
+        "ask for fewer points or repeats",
+    )
     points: list[Point] = []
+    clocks = []
     combos = itertools.product(*(a.values for a in axes))
     for index, combo in enumerate(combos):
         cfg = base
@@ -192,7 +231,8 @@ def make_plan(
             except HorolabError as exc:
                 raise grid_error(axis, value, exc) from None
         try:
-            full = clock_to_config(clock_from_config(cfg))
+            clock = clock_from_config(cfg)
+            full = clock_to_config(clock)
         except (HorolabError, TypeError, ValueError) as exc:
             where = ", ".join(f"{a.key}={v!r}" for a, v in zip(axes, combo, strict=True))
             raise HorolabError(f"grid point {index} ({where}): {exc}") from None
@@ -206,7 +246,19 @@ def make_plan(
                     f"{', '.join(later) or '(another key)'}; give the kind first"
                 )
             values.append((axis.key, got))
+        clocks.append(clock)
         for r in range(int(repeats)):
             points.append(Point(index, r, tuple(values), full, int(periods), root, (index, r)))
+    # the whole sweep's steps against one run's limit (memory is per run, in the workers)
+    steps = sum(expected_steps(c, int(periods)) for c in clocks) * int(repeats)
+    size_within(
+        f"periods = {periods} over {len(points)} runs",
+        steps,
+        MAX_STEPS,
+        "integration steps",
+        "ask for fewer periods, points or repeats",
+    )
+    if clocks:  # the memory of the longest run
+        check_run_size(max(clocks, key=lambda c: c.integration.transient_periods), int(periods))
     seed_given = given is not None
     return Plan(base, tuple(axes), int(periods), int(repeats), root, seed_given, tuple(points))
