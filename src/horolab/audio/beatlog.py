@@ -4,7 +4,9 @@
 so a run of days survives a kill; ``--resume`` carries on in the same log, in a new
 *run*. Columns:
 
-* ``utc_s`` — the beat's wall-clock time (Unix time, s), from when the stream started;
+* ``utc_s`` — the beat's wall-clock time (Unix time, s), from when the stream started
+  (a resumed run starts no earlier than a second after the log's last beat, for streams
+  read faster than real time);
 * ``time_s`` — seconds since the log's first run started (``utc_s`` minus that start);
 * ``run`` — 0 for the first run, one more for every ``--resume``;
 * ``side``, ``quality``, ``lift_time_ms``, ``amplitude_deg`` — as in the beats table.
@@ -62,6 +64,9 @@ class BeatLog:
             if t["utc_s"].size:
                 self.origin_utc_s = float(t["utc_s"][0] - t["time_s"][0])
                 self.run = int(np.max(t["run"])) + 1
+                # a stream read faster than real time (a file piped in) ends after the
+                # wall clock: the new run starts no earlier than a second after the last beat
+                self.start_utc_s = max(self.start_utc_s, float(np.max(t["utc_s"])) + 1.0)
             else:
                 self.origin_utc_s, self.run = self.start_utc_s, 0
             self._fh = open(self.path, "a", encoding="utf-8")  # noqa: SIM115
