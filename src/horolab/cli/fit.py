@@ -48,9 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--input",
-        choices=("auto", "periods", "ticks"),
+        choices=("auto", "periods", "ticks", "phase"),
         default="auto",
-        help="what a one-column table holds (as for analyze)",
+        help="what the table holds (as for analyze; phase: a clock logger's time-error log)",
     )
     p.add_argument(
         "--ticks-per-period", type=int, default=1, metavar="K", help="for tick times (default 1)"
