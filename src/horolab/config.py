@@ -86,7 +86,7 @@ def clock_from_config(config: dict[str, Any]) -> Clock:
         else:
             registry, default = KIND_SECTIONS[section]
             kind = values.get("kind", default)
-            if kind not in registry:
+            if not isinstance(kind, str) or kind not in registry:
                 raise HorolabError(
                     f"{section}.kind = {kind!r} is not one of: {', '.join(registry)}"
                 )
@@ -182,7 +182,7 @@ def apply_set(config: dict[str, Any], assignment: str) -> dict[str, Any]:
     else:
         registry, default = KIND_SECTIONS[section]
         if key == "kind":
-            if value not in registry:
+            if not isinstance(value, str) or value not in registry:
                 raise HorolabError(
                     f"--set {assignment!r}: {section}.kind must be one of: {', '.join(registry)}"
                 )

@@ -284,9 +284,12 @@ def _is_number(s: str) -> bool:
 
 
 def _parse_column(col: list[str]) -> np.ndarray:
-    try:
-        if col and all(c.lstrip("-").isdigit() for c in col):
+    if col and all(c.lstrip("-").isdigit() for c in col):
+        try:
             return np.array([int(c) for c in col], dtype=np.int64)
+        except (OverflowError, ValueError):  # beyond int64, or digits int() refuses
+            pass
+    try:
         return np.array([float(c) if c != "" else np.nan for c in col], dtype=np.float64)
     except ValueError:
         return np.array(col, dtype=object)
