@@ -200,18 +200,37 @@ def lego(tmp_path_factory):
     return path, p
 
 
-def test_paper_method_reproduces_the_paper(lego):
+def test_paper_method_measures_the_true_periods_of_a_paper_like_recording(lego):
+    """A detector test, not a test of the paper's numbers: on a synthetic recording like the
+    paper's (1.8 s nominal, σ_T ≈ 9 ms, unequal ticks) the paper's method must find the
+    true ticks, and its mean and σ of periods must be those of the true periods it timed.
+
+    The bounds follow from the timing errors e of the periods (measured − true, from the
+    known tick times): |mean(T + e) − mean(T)| ≤ rms(e) and |σ(T + e) − σ(T)| ≤ σ(e).
+    """
     path, p = lego
     r = listen(path, method="paper", nominal_period_s=1.8)
     s = r.summary
-    true_sigma = 0.009
-    n = s.periods
-    assert n >= 120
-    assert s.sigma_period_s == pytest.approx(true_sigma, rel=4 / np.sqrt(2 * n))
-    assert s.mean_period_s > 1.8  # "slightly larger" than nominal
-    assert s.mean_period_s == pytest.approx(
-        1.8 * 86400 / (86400 - 60), abs=4 * true_sigma / np.sqrt(n)
-    )
+    assert s.periods >= 120
+    true_t = p.tick_time_s[~p.dropped]
+
+    def nearest(t):
+        i = np.clip(np.searchsorted(true_t, t), 1, true_t.size - 1)
+        return np.where(np.abs(true_t[i] - t) < np.abs(true_t[i - 1] - t), i, i - 1)
+
+    per = r.periods.period_s
+    start = r.periods.start_s
+    i0, i1 = nearest(start), nearest(start + per)
+    assert np.all(i1 - i0 == 2)  # each period spans two beats: one true same-side interval
+    true_per = true_t[i1] - true_t[i0]
+    err = per - true_per
+    # timing to the highest sample of a 3 kHz ringing tick: within a cycle or two
+    assert rms(err) < 1e-3
+    assert abs(s.mean_period_s - true_per.mean()) <= rms(err)
+    assert abs(s.sigma_period_s - true_per.std(ddof=1)) <= err.std(ddof=1) * (1 + 1e-9)
+    # and the true periods themselves are what the recording was made with: σ_T = 9 ms
+    n = true_per.size
+    assert true_per.std(ddof=1) == pytest.approx(0.009, rel=4 / np.sqrt(2 * n))
     # the threshold lies between the background and the quieter ticks' peaks
     noise = p.settings.noise_rms
     quiet_peak = p.settings.side_amplitudes[1]
