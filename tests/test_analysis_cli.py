@@ -140,7 +140,7 @@ def test_bad_options_and_missing_file(tmp_path, capsys):
     path = tmp_path / "p.csv"
     write_table(path, {"period_s": 1.0 + 0.01 * np.random.default_rng(1).standard_normal(100)})
     for argv, msg in (
-        (["--reference-period", "0"], "reference_period_s"),
+        (["--reference-period", "0"], "--reference-period"),
         (["--box-k-max", "0"], "k_max"),
         (["--bins", "0"], "--bins"),
         (["--ticks-per-period", "0"], "--ticks-per-period"),
