@@ -84,6 +84,8 @@ CASES = [
         ],
         "half_width_rad = 9",
     ),
+    (["simulate", "--set", "integration.max_time_factor=1e300"], "max_time_factor = 1e+300"),
+    (["simulate", "--set", "escapement.kind=[1]"], "escapement.kind=[1]"),
     (["simulate", "--set", "pendulum"], "'pendulum'"),
     (["simulate", "--set", "clock.length_m=1"], "'clock'"),
     (["simulate", "--config", "bad.toml"], "bad.toml"),

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 from ..errors import HorolabError
-from ._validate import choice, non_negative, positive
+from ._validate import choice, in_range, non_negative, positive
 from .escapements import Escapement, GrasshopperEscapement
 from .noise import Noise, NoNoise
 from .pendulum import Pendulum
@@ -38,7 +38,7 @@ class Integration:
         switching instants located inside the step; order 4; meant for steps of
         milliseconds with the noise given as an intensity.
     max_time_factor : give up (the clock has stopped) after this many times the
-        expected duration of the run.
+        expected duration of the run (at most 100).
     """
 
     dt_s: float = 20e-6
@@ -61,7 +61,9 @@ class Integration:
                 f"integration.initial_amplitude_rad = {self.initial_amplitude_rad!r} must be < π"
             )
         choice("integration.scheme", self.scheme, SCHEMES)
-        positive("integration.max_time_factor", self.max_time_factor)
+        # a clock that stops runs on to this many times its expected length: bounded,
+        # so that the run-size check before a run also bounds a stopped clock's run
+        in_range("integration.max_time_factor", self.max_time_factor, 0.0, 100.0, lo_open=True)
 
 
 @dataclass(frozen=True)
