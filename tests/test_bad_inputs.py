@@ -223,3 +223,35 @@ def test_as_a_separate_process(argv, files):
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_validators_take_what_is_allowed_and_name_what_is_not():
+    from horolab.errors import HorolabError
+    from horolab.validate import choice, in_range, integer, number, size_within
+
+    assert integer("n", 3.0) == 3 and isinstance(integer("n", 3.0), int)
+    assert integer("n", 2**70) == 2**70
+    for bad in (10.5, True, "3", float("nan"), None, [3]):
+        with pytest.raises(HorolabError, match=r"^n = "):
+            integer("n", bad)
+    with pytest.raises(HorolabError, match="must be <= 5"):
+        integer("n", 6, 0, 5)
+    assert integer("n", 5, 0, 5) == 5
+    with pytest.raises(HorolabError, match="finite"):
+        number("x", 2**1100)  # an int beyond the range of a float
+    assert in_range("e", 1.0, 0.0, 1.0, lo_open=True) == 1.0
+    for bad in (0.0, 1.5):
+        with pytest.raises(HorolabError, match=r"e = .* must be in \(0, 1\]"):
+            in_range("e", bad, 0.0, 1.0, lo_open=True)
+    with pytest.raises(HorolabError, match="not one of: a, b"):
+        choice("k", ["a"], ("a", "b"))
+    size_within("job", 10.0, 10.0, "steps")  # at the limit: allowed
+    with pytest.raises(HorolabError, match="job needs about 11 steps, more than the 10 steps"):
+        size_within("job", 11.0, 10.0, "steps")
+
+
+def test_gas_noise_kicks_are_the_gas_kicks():
+    from horolab.gas.params import KICKS
+    from horolab.model.noise import GAS_KICKS
+
+    assert GAS_KICKS == KICKS
