@@ -25,6 +25,8 @@ SUBCOMMANDS = (
     "sweep",
     "reproduce",
     "report",
+    "fit",
+    "warm_up",
 )
 
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-import numpy as np
-
 from ..errors import HorolabError
 
 #: Most bootstrap replicates (each refits every candidate to the wall hits).
@@ -63,12 +61,17 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..compile_notice import notice
     from ..gas.fit import fit_bulk, fit_wall_hits
     from ..gas.params import MAX_WALL_HITS, GasParams, has_steady_state
     from ..gas.run import seed_from, simulate_gas
     from ..io import check_output, to_json, write_table
     from ..validate import count
     from .common import check_seed
+
+    notice()  # a line while a kernel compiles (a first run), on a terminal
 
     params = GasParams(
         n_particles=args.particles,

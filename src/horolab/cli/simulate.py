@@ -6,9 +6,7 @@ import argparse
 import math
 import sys
 
-from ..config import clock_from_config
 from ..io import check_output, to_json, write_table
-from ..simulate import check_run_size, simulate
 from ..validate import count
 from .common import add_clock_options, check_seed, command_line, config_from_args
 
@@ -36,6 +34,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..compile_notice import notice
+    from ..config import clock_from_config
+    from ..simulate import check_run_size, simulate
+
+    notice()  # a line while a kernel compiles (a first run), on a terminal
+
     cfg = config_from_args(args)
     clock = clock_from_config(cfg)
     periods = count("--periods", args.periods, 2)

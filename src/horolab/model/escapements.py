@@ -11,7 +11,7 @@ code   torque
 =====  =====================================================================
 0      none
 1      grasshopper, driving relay: M = M_F0·s with s flipping to −1 when α
-       reaches +α_r and to +1 when α reaches −α_r (NOTES §1, §2)
+       reaches +α_r and to +1 when α reaches −α_r (docs/model.md, C1, C2)
 2      grasshopper, driving formula taken memoryless: −M_F0·sgn(α − α_r·sgn α')
 3      grasshopper, the paper's literal Eq. 2: +M_F0·sgn(α − α_r·sgn α')
 4      chronometer: M·sgn(α') while |α| < δ (on one or both swings)
@@ -26,6 +26,7 @@ from typing import ClassVar
 
 from ..errors import HorolabError
 from ._validate import choice, in_range, non_negative, positive
+from .pendulum import Pendulum
 
 GRASSHOPPER_FORMS = ("driving", "driving-memoryless", "paper")
 CHRONOMETER_SWINGS = ("one", "both")
@@ -42,12 +43,28 @@ class Escapement:
         raise NotImplementedError
 
     def energy_per_cycle_J(self, amplitude_rad: float) -> float:
-        """Work done on a noiseless pendulum of amplitude A in one period, J."""
+        """Work done on a noiseless pendulum of amplitude A in one period, J.
+
+        Parameters
+        ----------
+        amplitude_rad : float
+            A, rad.
+        """
         raise NotImplementedError
 
     def threshold_amplitude_rad(self) -> float:
         """The amplitude below which the escapement does not advance (the clock stops counting)."""
         return 0.0
+
+    def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
+        """The escapement's first-order change of the period at amplitude A (Airy), s.
+
+        For a torque M_E acting on the harmonic orbit α = A cos θ, Airy's theorem gives
+        δT = (1 / (I A ω0³)) ∮ M_E(θ) cos θ dθ: a torque in phase with the velocity
+        (sin θ) leaves the period alone, one in phase with the displacement acts as a
+        change of stiffness. Exact to first order in M_E and to O(A²) in the orbit.
+        """
+        raise NotImplementedError
 
     def ticks_per_period(self) -> int:
         """Number of escapement events (audible ticks) per period in steady operation."""
@@ -66,10 +83,13 @@ class NoEscapement(Escapement):
     def energy_per_cycle_J(self, amplitude_rad: float) -> float:
         return 0.0
 
+    def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
+        return 0.0
+
 
 @dataclass(frozen=True)
 class GrasshopperEscapement(Escapement):
-    """Harrison's grasshopper escapement, Eq. 2 with the driving sign of NOTES §1.
+    """Harrison's grasshopper escapement, Eq. 2 with the driving sign (docs/model.md, C1).
 
     Parameters
     ----------
@@ -78,7 +98,7 @@ class GrasshopperEscapement(Escapement):
     form : ``"driving"`` (default): a relay that switches to −M_F0 when α reaches +α_r
         and to +M_F0 when α reaches −α_r. For amplitudes above α_r it equals
         −M_F0·sgn(α − α_r·sgn α') and supplies +4·M_F0·α_r per period; below α_r it
-        never switches and the clock stops counting (NOTES §2).
+        never switches and the clock stops counting (docs/model.md, C2).
         ``"driving-memoryless"``: −M_F0·sgn(α − α_r·sgn α') evaluated literally at every
         instant (below α_r it turns into a pump along the velocity).
         ``"paper"``: the paper's literal +M_F0·sgn(α − α_r·sgn α'), which *removes*
@@ -115,18 +135,31 @@ class GrasshopperEscapement(Escapement):
     def threshold_amplitude_rad(self) -> float:
         return float(self.alpha_r_rad)
 
+    def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
+        # Above α_r the torque is −M_F0 on θ ∈ (−β, π − β) and +M_F0 on (π − β, 2π − β),
+        # cos β = α_r/A: ∮ M cos θ dθ = −4 M_F0 sin β (the relay stiffens the pendulum,
+        # the clock gains). The paper's sign is the opposite. Below α_r the torque
+        # changes sign only with the velocity or not at all: no first-order shift.
+        a, ar = float(amplitude_rad), float(self.alpha_r_rad)
+        if a <= ar:
+            return 0.0
+        sin_beta = math.sqrt(1.0 - (ar / a) ** 2)
+        sign = 1.0 if self.form == "paper" else -1.0
+        w0 = pendulum.omega0
+        return sign * 4.0 * self.torque_Nm * sin_beta / (pendulum.inertia * a * w0**3)
+
     def ticks_per_period(self) -> int:
         return 2
 
 
 @dataclass(frozen=True)
 class ChronometerEscapement(Escapement):
-    """A detent-chronometer-like escapement: a short impulse around α = 0 (NOTES §4).
+    """A detent-chronometer-like escapement: a short impulse around α = 0 (docs/model.md, C4).
 
     Parameters
     ----------
     torque_Nm : torque of the impulse, along the motion, N m.
-    half_width_rad : the impulse acts while |α| < half_width_rad, rad.
+    half_width_rad : the impulse acts while ``|α| < half_width_rad``, rad.
     swings : ``"one"`` (default, a real detent chronometer: impulse only while α' > 0)
         or ``"both"``.
     """
@@ -159,6 +192,12 @@ class ChronometerEscapement(Escapement):
 
     def threshold_amplitude_rad(self) -> float:
         return float(self.half_width_rad)
+
+    def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
+        # the impulse is centred on α = 0 and along the motion: in phase with the
+        # velocity, so it does not change the period to first order (the chronometer's
+        # virtue)
+        return 0.0
 
     def ticks_per_period(self) -> int:
         return 2 if self.swings == "both" else 1

@@ -1,4 +1,4 @@
-"""Torque noise M_N(t): drawn afresh each integration step and held over it (NOTES §5).
+"""Torque noise M_N(t): drawn afresh each integration step and held over it (docs/model.md, C5).
 
 Each noise model is a frozen dataclass with a ``kind`` (its name in configs) and
 :meth:`kernel_params`, which turns it into what the kernel needs at a given step
@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
-
-import numpy as np
+from typing import TYPE_CHECKING, ClassVar
 
 from ..errors import HorolabError
 from ._validate import choice, in_range, integer, positive
+
+if TYPE_CHECKING:
+    import numpy as np
 
 MB_SIGNS = ("paper", "random", "mean-removed")
 RAW_NONE, RAW_NORMAL, RAW_UNIFORM = 0, 1, 2
@@ -36,7 +37,15 @@ class KernelNoise:
     table: np.ndarray  # float64[n] (empty unless code 3)
 
 
+def _empty() -> np.ndarray:
+    import numpy as np
+
+    return np.zeros(0)
+
+
 def _params(*values: float) -> np.ndarray:
+    import numpy as np  # here, not at import: the model is built without numpy
+
     p = np.zeros(8)
     p[: len(values)] = values
     return p
@@ -56,7 +65,13 @@ class Noise:
         return 0.0
 
     def std_torque_Nm(self, dt_s: float) -> float:
-        """Standard deviation of the per-step torque at step Δt, N m."""
+        """Standard deviation of the per-step torque at step Δt, N m.
+
+        Parameters
+        ----------
+        dt_s : float
+            The integration step Δt, s.
+        """
         return 0.0
 
 
@@ -67,12 +82,12 @@ class NoNoise(Noise):
     kind: ClassVar[str] = "none"
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:
-        return KernelNoise(0, RAW_NONE, _params(), np.zeros(0))
+        return KernelNoise(0, RAW_NONE, _params(), _empty())
 
 
 @dataclass(frozen=True)
 class WhiteNoise(Noise):
-    """White Gaussian torque noise, given in exactly one of two ways (NOTES §6).
+    """White Gaussian torque noise, given in exactly one of two ways (docs/model.md, C6).
 
     Parameters
     ----------
@@ -105,16 +120,22 @@ class WhiteNoise(Noise):
         return math.sqrt(float(self.intensity_N2m2s) / dt_s)
 
     def intensity(self, dt_s: float) -> float:
-        """q = σ²·Δt, N² m² s."""
+        """q = σ²·Δt, N² m² s.
+
+        Parameters
+        ----------
+        dt_s : float
+            The integration step Δt, s.
+        """
         return self.std_torque_Nm(dt_s) ** 2 * dt_s
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:
-        return KernelNoise(1, RAW_NORMAL, _params(self.std_torque_Nm(dt_s)), np.zeros(0))
+        return KernelNoise(1, RAW_NORMAL, _params(self.std_torque_Nm(dt_s)), _empty())
 
 
 @dataclass(frozen=True)
 class MaxwellBoltzmannNoise(Noise):
-    """The paper's Maxwell–Boltzmann torque noise (NOTES §7).
+    """The paper's Maxwell–Boltzmann torque noise (docs/model.md, C7).
 
     Each step V ~ U(0, v_max) and M_N = M_N0 · V · f(V), with f the 1-D
     Maxwell–Boltzmann density f(V) = √(m/2πkT) exp(−mV²/2kT). ``m`` and ``kT`` are
@@ -187,7 +208,7 @@ class MaxwellBoltzmannNoise(Noise):
             float(mode),
             self._literal_mean() if self.sign == "mean-removed" else 0.0,
         )
-        return KernelNoise(2, RAW_UNIFORM, p, np.zeros(0))
+        return KernelNoise(2, RAW_UNIFORM, p, _empty())
 
 
 GAS_SOURCES = ("run", "fit")
@@ -260,12 +281,14 @@ class GasNoise(Noise):
     def mean_torque_Nm(self) -> float:
         if self.sign == "mean-removed":
             return 0.0
-        return self.torque_scale_Nm * float(np.mean(self.table()))
+        return self.torque_scale_Nm * float(self.table().mean())
 
     def std_torque_Nm(self, dt_s: float) -> float:
-        return self.torque_scale_Nm * float(np.std(self.table()))
+        return self.torque_scale_Nm * float(self.table().std())
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:
+        import numpy as np
+
         u = self.table()
         offset = float(np.mean(u)) if self.sign == "mean-removed" else 0.0
         tab = self.torque_scale_Nm * (u - offset)

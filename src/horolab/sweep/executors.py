@@ -50,6 +50,8 @@ class LocalExecutor:
         ``"forkserver"``. ``"fork"`` is refused: forking a process that may hold
         threads (numba, Dask, tqdm) is unsafe.
 
+    Notes
+    -----
     The pool starts on first use and is kept until :meth:`close` (or the end of a
     ``with`` block), so that repeated sweeps pay the start-up once. As with any
     spawned pool, a script that uses it needs the ``if __name__ == "__main__":`` guard. At most
@@ -69,6 +71,7 @@ class LocalExecutor:
         self.workers = workers
         self.context = context
         self._pool: cf.ProcessPoolExecutor | None = None
+        self._starting: list[cf.Future] = []
 
     def __repr__(self) -> str:
         return f"LocalExecutor(workers={self.workers})"
@@ -87,7 +90,16 @@ class LocalExecutor:
         return self._pool
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        """``fn(item)`` for every item, yielded as each finishes."""
+        """``fn(item)`` for every item, yielded as each finishes.
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable function of one item (the sweep passes
+            :func:`~horolab.sweep.run_points`).
+        items : iterable
+            Its arguments.
+        """
         if self.workers == 1:
             for item in items:
                 yield fn(item)
@@ -109,6 +121,16 @@ class LocalExecutor:
             for fut in pending:
                 fut.cancel()
 
+    def start(self) -> None:
+        """Start the worker processes now and load the compiled kernels in them, without
+        waiting: the caller goes on (builds the plan) while they start."""
+        if self.workers == 1 or self._starting:
+            return
+        from .worker import warm_up
+
+        pool = self._get_pool()
+        self._starting = [pool.submit(warm_up, 0.2) for _ in range(self.workers)]
+
     def warm_up(self) -> list[int]:
         """Start every worker and load the compiled kernels in it; their process ids."""
         from .worker import warm_up
@@ -124,6 +146,7 @@ class LocalExecutor:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        self._starting = []
 
     def __enter__(self) -> LocalExecutor:
         return self
@@ -141,6 +164,8 @@ class DaskExecutor:
     client : an existing ``distributed.Client`` (not closed by :meth:`close`).
     timeout_s : how long to wait for the scheduler.
 
+    Notes
+    -----
     Each batch of points is one task, ``client.submit(run_points, batch, pure=False)``; results
     come back through ``distributed.as_completed``. The workers need the same horolab
     version as this process (checked once, on connecting).
@@ -208,7 +233,16 @@ class DaskExecutor:
             )
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        """``fn(item)`` for every item as a Dask task, yielded as each finishes."""
+        """``fn(item)`` for every item as a Dask task, yielded as each finishes.
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable function of one item (the sweep passes
+            :func:`~horolab.sweep.run_points`).
+        items : iterable
+            Its arguments.
+        """
         from distributed import as_completed
 
         client = self.client
