@@ -167,6 +167,18 @@ CASES = [
     (["reproduce", "all", "--recording", "missing.wav"], "missing.wav"),
     (["report", "--out", "no_such_folder"], "no_such_folder"),
     (["report", "--out", "a_file"], "a_file"),
+    # fit
+    (["fit", "missing.csv"], "missing.csv"),
+    (["fit", "tiny.csv"], "1e-300"),
+    (["fit", "periods.csv", "--twins", "100000000"], "--twins = 100000000"),
+    (["fit", "periods.csv", "--steps", "0"], "--steps = 0"),
+    (["fit", "periods.csv", "--walkers", "1e3"], "1e3"),
+    (["fit", "periods.csv", "--seed", "-1"], "--seed = -1"),
+    (["fit", "periods.csv", "--reference-period", "nan"], "--reference-period = nan"),
+    (["fit", "periods.csv", "--workers", "100000"], "--workers = 100000"),
+    (["fit", "periods.csv", "--free", "pendulum.nope=1:2"], "nope"),
+    (["fit", "periods.csv", "--out", "no_such_folder/twin.toml"], "no_such_folder"),
+    (["warm-up", "--no-such-option"], "--no-such-option"),
     # the command line itself
     (["nope"], "'nope'"),
     (["simulate", "--no-such-option"], "--no-such-option"),

@@ -74,19 +74,21 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _check_args(args: argparse.Namespace) -> None:
+    from ..analysis._validate import PERIOD_RANGE_S
+    from ..sweep.executors import available_cores
+    from ..validate import count, in_range
+
     check_seed(args.seed)
-    for name in ("twins", "steps", "walkers", "ticks_per_period"):
-        v = getattr(args, name)
-        if v < (2 if name != "ticks_per_period" else 1):
-            raise HorolabError(f"--{name.replace('_', '-')} {v} is too small")
-    if args.steps > 1_000_000 or args.walkers > 10_000 or args.twins > 100_000:
-        raise HorolabError("--steps, --walkers or --twins is absurdly large")
-    if args.workers is not None and args.workers < 1:
-        raise HorolabError(f"--workers {args.workers} must be >= 1")
+    count("--twins", args.twins, 2, 100_000)
+    count("--steps", args.steps, 2, 1_000_000)
+    count("--walkers", args.walkers, 2, 10_000)
+    count("--ticks-per-period", args.ticks_per_period, 1, 1_000_000)
+    if args.workers is not None:  # more processes than cores only slow each other down
+        count("--workers", args.workers, 1, 8 * available_cores())
     if args.workers is not None and args.scheduler:
         raise HorolabError("give either --workers or --scheduler, not both")
-    if args.reference_period is not None and not args.reference_period > 0:
-        raise HorolabError(f"--reference-period {args.reference_period} must be > 0 s")
+    if args.reference_period is not None:
+        in_range("--reference-period", args.reference_period, *PERIOD_RANGE_S, unit="s")
 
 
 def load_measured(args: argparse.Namespace):
