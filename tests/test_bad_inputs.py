@@ -165,6 +165,8 @@ CASES = [
     (["reproduce", "all", "--out", "a_file"], "a_file"),
     (["reproduce", "all", "--out", "a_file/sub"], "a_file"),
     (["reproduce", "all", "--recording", "missing.wav"], "missing.wav"),
+    (["reproduce", "all", "--recording", "not_audio.wav"], "not_audio.wav"),
+    (["reproduce", "all", "--seeds", "0"], "--seeds 0"),
     (["report", "--out", "no_such_folder"], "no_such_folder"),
     (["report", "--out", "a_file"], "a_file"),
     # fit

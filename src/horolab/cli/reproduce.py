@@ -85,8 +85,13 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= seeds <= MAX_SEEDS:
         raise HorolabError(f"--seeds {seeds} must be between 1 and {MAX_SEEDS}")
     recording = Path(args.recording) if args.recording else None
-    if recording is not None and not recording.is_file():
-        raise HorolabError(f"--recording {recording}: no such file")
+    if recording is not None:  # readable audio, checked before any figure is made
+        from ..audio.read import audio_info
+
+        try:
+            audio_info(recording)
+        except HorolabError as exc:
+            raise HorolabError(f"--recording {exc}") from None
     ctx = Context(
         Path(args.out),
         quick=args.quick,
