@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import HealthCheck, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from horolab.config import (  # noqa: E402
@@ -222,6 +222,8 @@ def _write(d: str, name: str, text: str) -> Path:
 
 @FUZZ
 @given(tables(), st.sampled_from(["auto", "periods", "ticks"]), st.integers(1, 3))
+@example('",0.0\n0.0\n",0.0', "auto", 1)  # a quoted header holding a newline (found once)
+@example("period_s\n9223372036854775808", "auto", 1)  # beyond int64 (found once)
 def test_any_period_file_loads_or_gives_a_user_error(text, kind, k):
     from horolab.analysis.loading import load_period_record
 

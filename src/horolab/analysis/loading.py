@@ -133,7 +133,7 @@ def load_period_record(
             raise HorolabError(
                 f"{where}: a time-error log needs a time column ({', '.join(PHASE_TIME_NAMES)}) "
                 f"and a time-error column ({', '.join(PHASE_ERROR_NAMES)}); found "
-                + ", ".join(names[:8])
+                + ", ".join(repr(n) for n in names[:8])
             )
         values, start, ref_period, phase_notes = _from_phase(table, *phase_cols, where)
         notes.extend(phase_notes)
@@ -167,7 +167,7 @@ def load_period_record(
                 "name it period_s or tick_time_s, or pass --input periods|ticks"
             )
     elif input == "periods":
-        shown = ", ".join(names[:8]) + (" ..." if len(names) > 8 else "")
+        shown = ", ".join(repr(n) for n in names[:8]) + (" ..." if len(names) > 8 else "")
         raise HorolabError(f"{where}: no period column 'period_s'; found {shown}")
     else:
         tick_cols = [n for n in names if n in TICK_NAMES]
@@ -175,7 +175,7 @@ def load_period_record(
             values = _numeric(table, tick_cols[0], where)
             kind = "ticks"
         else:
-            shown = ", ".join(names[:8]) + (" ..." if len(names) > 8 else "")
+            shown = ", ".join(repr(n) for n in names[:8]) + (" ..." if len(names) > 8 else "")
             raise HorolabError(
                 f"{where}: no period column: expected 'period_s' (or one column of periods or "
                 f"tick times); found {shown}"

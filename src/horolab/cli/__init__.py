@@ -67,7 +67,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         return int(args.func(args) or 0)
     except HorolabError as exc:
-        print(f"horolab: error: {exc}", file=sys.stderr)
+        # one line, whatever the message quotes (a file name or a CSV field may hold one)
+        message = " ".join(str(exc).splitlines())
+        print(f"horolab: error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("horolab: interrupted", file=sys.stderr)
