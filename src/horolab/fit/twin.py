@@ -89,4 +89,13 @@ def simulate_twins(
         if part.size
     ]
     mapper = map if executor is None else executor.map
-    return [row for rows in mapper(run_twins, tasks) for row in rows]
+    # executors yield tasks as they finish: put them back in order, so that statistics
+    # over the twins do not depend (in their last bits) on which worker finished first
+    done = sorted(mapper(_run_indexed, list(enumerate(tasks))), key=lambda r: r[0])
+    return [row for _, rows in done for row in rows]
+
+
+def _run_indexed(item: tuple[int, tuple]) -> tuple[int, list[dict[str, Any]]]:
+    """``run_twins`` of one numbered task (picklable by reference for worker processes)."""
+    index, task = item
+    return index, run_twins(task)
