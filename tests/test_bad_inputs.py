@@ -84,6 +84,8 @@ CASES = [
         ],
         "half_width_rad = 9",
     ),
+    (["simulate", "--set", "integration.max_time_factor=1e300"], "max_time_factor = 1e+300"),
+    (["simulate", "--set", "escapement.kind=[1]"], "escapement.kind=[1]"),
     (["simulate", "--set", "pendulum"], "'pendulum'"),
     (["simulate", "--set", "clock.length_m=1"], "'clock'"),
     (["simulate", "--config", "bad.toml"], "bad.toml"),
@@ -163,8 +165,22 @@ CASES = [
     (["reproduce", "all", "--out", "a_file"], "a_file"),
     (["reproduce", "all", "--out", "a_file/sub"], "a_file"),
     (["reproduce", "all", "--recording", "missing.wav"], "missing.wav"),
+    (["reproduce", "all", "--recording", "not_audio.wav"], "not_audio.wav"),
+    (["reproduce", "all", "--seeds", "0"], "--seeds 0"),
     (["report", "--out", "no_such_folder"], "no_such_folder"),
     (["report", "--out", "a_file"], "a_file"),
+    # fit
+    (["fit", "missing.csv"], "missing.csv"),
+    (["fit", "tiny.csv"], "1e-300"),
+    (["fit", "periods.csv", "--twins", "100000000"], "--twins = 100000000"),
+    (["fit", "periods.csv", "--steps", "0"], "--steps = 0"),
+    (["fit", "periods.csv", "--walkers", "1e3"], "1e3"),
+    (["fit", "periods.csv", "--seed", "-1"], "--seed = -1"),
+    (["fit", "periods.csv", "--reference-period", "nan"], "--reference-period = nan"),
+    (["fit", "periods.csv", "--workers", "100000"], "--workers = 100000"),
+    (["fit", "periods.csv", "--free", "pendulum.nope=1:2"], "nope"),
+    (["fit", "periods.csv", "--out", "no_such_folder/twin.toml"], "no_such_folder"),
+    (["warm-up", "--no-such-option"], "--no-such-option"),
     # the command line itself
     (["nope"], "'nope'"),
     (["simulate", "--no-such-option"], "--no-such-option"),
@@ -221,3 +237,35 @@ def test_as_a_separate_process(argv, files):
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_validators_take_what_is_allowed_and_name_what_is_not():
+    from horolab.errors import HorolabError
+    from horolab.validate import choice, in_range, integer, number, size_within
+
+    assert integer("n", 3.0) == 3 and isinstance(integer("n", 3.0), int)
+    assert integer("n", 2**70) == 2**70
+    for bad in (10.5, True, "3", float("nan"), None, [3]):
+        with pytest.raises(HorolabError, match=r"^n = "):
+            integer("n", bad)
+    with pytest.raises(HorolabError, match="must be <= 5"):
+        integer("n", 6, 0, 5)
+    assert integer("n", 5, 0, 5) == 5
+    with pytest.raises(HorolabError, match="finite"):
+        number("x", 2**1100)  # an int beyond the range of a float
+    assert in_range("e", 1.0, 0.0, 1.0, lo_open=True) == 1.0
+    for bad in (0.0, 1.5):
+        with pytest.raises(HorolabError, match=r"e = .* must be in \(0, 1\]"):
+            in_range("e", bad, 0.0, 1.0, lo_open=True)
+    with pytest.raises(HorolabError, match="not one of: a, b"):
+        choice("k", ["a"], ("a", "b"))
+    size_within("job", 10.0, 10.0, "steps")  # at the limit: allowed
+    with pytest.raises(HorolabError, match="job needs about 11 steps, more than the 10 steps"):
+        size_within("job", 11.0, 10.0, "steps")
+
+
+def test_gas_noise_kicks_are_the_gas_kicks():
+    from horolab.gas.params import KICKS
+    from horolab.model.noise import GAS_KICKS
+
+    assert GAS_KICKS == KICKS
