@@ -68,8 +68,8 @@ for row in claims_table(figures):
         continue
     verdict = {True: "reproduced", False: "NOT reproduced", None: "not judged"}[row["reproduced"]]
     print(
-        f"- {row['statement']}: paper {row['paper']}, ours {row['ours']} "
-        f"{row['uncertainty']} → {verdict}. {row['note']}"
+        f"- {row['statement']}: paper {row['paper_value']}, ours {row['value_text']} "
+        f"{row['uncertainty_text']} → {verdict}. {row['reason']}"
     )
 
 # %%

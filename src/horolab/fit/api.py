@@ -173,14 +173,42 @@ def _maximise(post: _Posterior, u0: np.ndarray) -> np.ndarray:
     return res.x if post(res.x) >= post(best) else best
 
 
+def _laplace_scale(post: _Posterior, u: np.ndarray) -> np.ndarray:
+    """A matrix L with L Lᵀ the posterior's covariance at its maximum (Laplace).
+
+    The walkers start drawn from it, already spread as the posterior is, so that the
+    burn-in need not grow a tiny ball (which, in a short chain, leaves the intervals
+    too narrow). Where the curvature is not that of a maximum, a ball of 1 % of the
+    prior's width.
+    """
+    k = len(post.free)
+    width = post.bounds[:, 1] - post.bounds[:, 0]
+    h = 1e-3 * width
+    f0 = post(u)
+    hess = np.empty((k, k))
+    for i in range(k):
+        for j in range(i + 1, k):
+            ei, ej = np.eye(k)[i] * h[i], np.eye(k)[j] * h[j]
+            fpp, fpm = post(u + ei + ej), post(u + ei - ej)
+            fmp, fmm = post(u - ei + ej), post(u - ei - ej)
+            hess[i, j] = hess[j, i] = (fpp - fpm - fmp + fmm) / (4 * h[i] * h[j])
+        step = np.eye(k)[i] * h[i]
+        hess[i, i] = (post(u + step) - 2 * f0 + post(u - step)) / h[i] ** 2
+    try:
+        if not np.all(np.isfinite(hess)):
+            raise np.linalg.LinAlgError
+        return np.linalg.cholesky(np.linalg.inv(-hess))
+    except np.linalg.LinAlgError:
+        return np.diag(1e-2 * width)
+
+
 def _sample(
     post: _Posterior, u_map: np.ndarray, rng: np.random.Generator, walkers: int, steps: int
 ) -> tuple[np.ndarray, dict[str, Any]]:
     import emcee
 
     k = len(post.free)
-    width = post.bounds[:, 1] - post.bounds[:, 0]
-    start = u_map + 1e-3 * width * rng.standard_normal((walkers, k))
+    start = u_map + rng.standard_normal((walkers, k)) @ _laplace_scale(post, u_map).T
     start = np.array([clip_inside(post.free, s) for s in start])
     sampler = emcee.EnsembleSampler(walkers, k, post)
     sampler.random_state = np.random.RandomState(int(rng.integers(2**32))).get_state()

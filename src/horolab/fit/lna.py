@@ -95,6 +95,19 @@ class LinearPeriodModel:
         """Standard error of the mean of n periods, s: √(S(0)/n) (the periods correlate)."""
         return math.sqrt(float(self.spectrum(np.array([0.0]))[0]) / n)
 
+    def autocovariance_exact(self, n: int) -> np.ndarray:
+        """γ(0…n−1) in closed form, s².
+
+        With σ_a² = s_a²/(1 − ρ²): γ(0) = g²(σ_a² + s_a²/4) + var(w) and, for h ≥ 1,
+        γ(h) = g²(ρ^h σ_a² + ρ^(h−1) s_a²/2) (the kick of period k is in a_{k+h}).
+        """
+        g2, r, sa2 = self.slope_s_per_rad**2, self.rho, self.amplitude_var_rad2
+        var_a = sa2 / (1.0 - r * r)
+        h = np.arange(n, dtype=float)
+        gamma = g2 * (var_a * r**h + 0.5 * sa2 * r ** np.maximum(h - 1.0, 0.0))
+        gamma[0] = g2 * (var_a + 0.25 * sa2) + self.white_var_s2
+        return gamma
+
     def autocovariance(self, max_lag: int) -> np.ndarray:
         """γ(0…max_lag) of the period series, s², from the spectrum (numerically)."""
         n = 1 << max(16, int(math.ceil(math.log2(8 * (max_lag + 1)))))
@@ -236,31 +249,62 @@ def linear_period_model(clock: Clock) -> LinearPeriodModel:
     return LinearPeriodModel(t_star, a_star, rho, slope, sa2, sp2, q)
 
 
+#: The data taper's cosine fraction (Tukey): it keeps the ordinates of a steep spectrum
+#: from leaking into each other and so from being correlated, which Whittle's product
+#: of independent terms assumes.
+TAPER_FRACTION = 0.5
+
+
 class Periodogram:
     """The periodogram of a period series at its Fourier frequencies 0 < ω_j < π.
 
+    The likelihood is the *debiased* Whittle likelihood (Sykulski et al., Biometrika
+    2019): each ordinate is compared with its exact expectation for a record of n
+    periods, Ī(ω_j) = Σ_{|h|<n} (1 − |h|/n) γ(h) e^{−iω_j h}, rather than with S(ω_j).
+    A clock of high Q remembers its amplitude for hundreds of periods, so its spectrum is
+    steep and a record of a few relaxation times leaks power from the low frequencies
+    into the rest; the expected periodogram carries that leakage, S does not. The
+    series is tapered first (a Tukey window, :data:`TAPER_FRACTION`), which keeps that
+    leakage from correlating the ordinates, and the expectation includes the taper.
+
     Parameters
     ----------
-    periods_s : the series (its mean is removed), s.
+    periods_s : the series (its mean is removed: that changes no ordinate at j ≥ 1), s.
     """
 
     def __init__(self, periods_s: np.ndarray) -> None:
+        from scipy.signal.windows import tukey
+
         y = np.asarray(periods_s, dtype=float)
         n = y.size
         m = (n - 1) // 2
-        spec = np.fft.rfft(y - y.mean())
+        w = tukey(n, TAPER_FRACTION)
+        spec = np.fft.rfft(w * (y - y.mean()))
         self.n = n
+        self.m = m
         self.omega = 2.0 * np.pi * np.arange(1, m + 1) / n
-        self.power = np.abs(spec[1 : m + 1]) ** 2 / n
+        norm = float(np.sum(w * w))
+        self.power = np.abs(spec[1 : m + 1]) ** 2 / norm
+        # the taper's autocorrelation Σ_t w_t w_{t+h} / Σ w², h = 0 … n−1
+        f = np.fft.rfft(w, 2 * n)
+        self._taper = np.fft.irfft(np.abs(f) ** 2, 2 * n)[:n] / norm
+
+    def expected(self, model: LinearPeriodModel) -> np.ndarray:
+        """E[I(ω_j)] for a record of this length and taper under ``model``, s²."""
+        gamma = model.autocovariance_exact(self.n)
+        c = np.fft.rfft(self._taper * gamma)[1 : self.m + 1]
+        return 2.0 * c.real - gamma[0]
 
     def loglike(self, model: LinearPeriodModel) -> float:
-        """Whittle's log-likelihood of the series under ``model``."""
-        s = model.spectrum(self.omega)
+        """The debiased Whittle log-likelihood of the series under ``model``."""
+        s = self.expected(model)
+        if not np.all(s > 0):
+            return -math.inf
         return float(-np.sum(np.log(s) + self.power / s))
 
     def residuals(self, model: LinearPeriodModel) -> np.ndarray:
-        """I(ω_j) / S(ω_j): independent Exp(1) variables if the model is right."""
-        return self.power / model.spectrum(self.omega)
+        """I(ω_j) / E[I(ω_j)]: close to independent Exp(1) variables if the model is right."""
+        return self.power / self.expected(model)
 
 
 def whittle_loglike(periods_s: np.ndarray, model: LinearPeriodModel) -> float:

@@ -11,6 +11,7 @@ on how the batches are cut, since each twin has its own seed.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -38,6 +39,10 @@ def twin_configs(
     centre = model.amplitude_rad
     if clock.integration.start == "limit-cycle":
         centre = start_amplitude_rad(clock)
+    # a biased noise (the paper's literal Maxwell–Boltzmann torque) moves the centre of
+    # the swing to sin α0 = ⟨M_N⟩/(m g L): a start at rest at +A would swing A − α0
+    # about it, and relax back for Q/2π periods
+    centre += math.asin(clock.noise.mean_torque_Nm() / clock.pendulum.gravity_torque_Nm)
     sd = model.amplitude_sd_rad
     threshold = clock.escapement.threshold_amplitude_rad()
     out = []
