@@ -20,8 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Fit a clock model to MEASURED: a period or tick-time table (as analyze reads) "
             "or a recording (as listen reads, robust method). The free parameters (default: "
-            "the noise's strength and pendulum.quality_factor) are fitted by Whittle's "
-            "likelihood of the linear-noise period process and sampled with emcee; the "
+            "the noise's strength and pendulum.quality_factor) are fitted by the (debiased) "
+            "Whittle likelihood of the linear-noise period process and sampled with emcee; the "
             "length is brought to the measured mean period; the twin is then simulated in "
             "full and its statistics set beside the measured ones."
         ),

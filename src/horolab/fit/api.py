@@ -3,8 +3,9 @@
 The method, in three steps:
 
 1. **Likelihood.** The linear-noise approximation (:mod:`horolab.fit.lna`) gives the
-   spectral density of the period series for any value of the free parameters;
-   Whittle's likelihood scores the measured periodogram against it (the mean period
+   spectral density of the period series for any value of the free parameters; the
+   tapered, debiased Whittle likelihood (:class:`~horolab.fit.lna.Periodogram`) scores
+   the measured periodogram against it (the mean period
    is left out: it is matched by the pendulum's length, step 2).
 2. **Posterior.** A uniform prior on each parameter's scale (log for positive scale
    parameters), the maximum found by a coarse grid and Nelder–Mead, then sampled with
@@ -443,7 +444,7 @@ def fit(
         model=model.to_dict(),
         config=est_cfg,
         method={
-            "likelihood": "Whittle, linear-noise approximation of the period process",
+            "likelihood": "tapered debiased Whittle, linear-noise approximation of the periods",
             "sampler": "emcee (affine-invariant ensemble), uniform prior on each scale",
             "interval": "posterior 5-95 % quantiles",
             "free": [q.key for q in params],
