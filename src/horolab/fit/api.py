@@ -69,6 +69,11 @@ class FitResult:
     model : the linear-noise model at the estimates (:meth:`LinearPeriodModel.to_dict`).
     config : the twin's complete configuration (``horolab simulate --config``).
     method, seed, timings_s : how the fit was made, its seed and its run times.
+    measured_periods_s : the measured periods, s.
+    twin_periods_s : each twin's periods, s.
+    samples : the posterior samples of the free parameters (one row each), in their units.
+    loglike_max : the log-likelihood at the maximum (to compare models with equal free
+        parameters).
     """
 
     parameters: dict[str, dict[str, Any]]
