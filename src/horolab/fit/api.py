@@ -214,8 +214,14 @@ def _sample(
     import emcee
 
     k = len(post.free)
-    start = u_map + rng.standard_normal((walkers, k)) @ _laplace_scale(post, u_map).T
+    scale = _laplace_scale(post, u_map)
+    start = u_map + rng.standard_normal((walkers, k)) @ scale.T
     start = np.array([clip_inside(post.free, s) for s in start])
+    for i in range(walkers):  # a start where the model has no steady swing: nearer the maximum
+        shrink = 0.5
+        while not math.isfinite(post(start[i])) and shrink > 1e-6:
+            start[i] = clip_inside(post.free, u_map + shrink * (start[i] - u_map))
+            shrink *= 0.5
     sampler = emcee.EnsembleSampler(walkers, k, post)
     sampler.random_state = np.random.RandomState(int(rng.integers(2**32))).get_state()
     sampler.run_mcmc(start, steps, progress=False)
