@@ -74,7 +74,7 @@ def test_goodness_of_fit_rejects_a_wrong_model():
     ok = fit(good, cfg, seed=1, steps=150, walkers=12, simulate_twin=False).goodness_of_fit
     ko = fit(bad, cfg, seed=1, steps=150, walkers=12, simulate_twin=False).goodness_of_fit
     assert ok["p_value"] > 0.01
-    assert ko["p_value"] < 1e-4
+    assert ko["p_value"] == pytest.approx(1 / (ko["replicas"] + 1))  # beyond every replica
 
 
 @pytest.fixture(scope="module")

@@ -53,6 +53,8 @@ CI_LEVEL = 0.90
 EDGE_FRACTION = 0.10
 #: Frequency bands of the spectral goodness-of-fit test (at most).
 GOF_BANDS = 16
+#: Bootstrap series that give the goodness-of-fit test its law.
+GOF_REPLICAS = 199
 
 
 @dataclass(frozen=True)
@@ -61,8 +63,9 @@ class FitResult:
 
     Attributes
     ----------
-    parameters : ``{key: {"estimate", "ci_low", "ci_high", "constrained", "prior_low",
-        "prior_high", "scale", "note"}}``, the free parameters and the calibrated length.
+    parameters : for each free key (and the calibrated length) a dict with
+        ``estimate``, ``ci_low``, ``ci_high``, ``constrained``, ``prior_low``,
+        ``prior_high``, ``scale`` and ``note``.
     statistics : ``[{"name", "measured", "twin", "twin_sd"}]``, measured summaries
         against the twins' mean and standard deviation.
     goodness_of_fit : ``{"test", "statistic", "dof", "p_value"}``.
@@ -245,27 +248,47 @@ def _sample(
     return chain, info
 
 
-def spectral_test(pg: Periodogram, model: LinearPeriodModel, n_free: int) -> dict[str, Any]:
-    """Goodness of fit: the periodogram against the model's spectrum, band by band.
-
-    Under the model each I(ω_j)/S(ω_j) is an independent Exp(1) variable (Whittle), so
-    the sum over a band of m frequencies is Gamma(m, 1); each band's sum is mapped to a
-    standard normal through that law and their squares are added: χ² with one degree
-    of freedom per band, less one per fitted parameter.
-    """
+def _band_statistic(pg: Periodogram, model: LinearPeriodModel, bands: int) -> float:
+    """Σ over bands of z², z the band's sum of residuals mapped to a normal through the
+    Gamma law it would have if the residuals were independent Exp(1) variables."""
     r = pg.residuals(model)
-    bands = max(n_free + 2, min(GOF_BANDS, r.size // 25))
     z = []
     for part in np.array_split(r, bands):
         cdf = stats.gamma.cdf(part.sum(), a=part.size)
         z.append(stats.norm.ppf(np.clip(cdf, 1e-300, 1 - 1e-16)))
-    statistic = float(np.sum(np.square(z)))
-    dof = bands - n_free
+    return float(np.sum(np.square(z)))
+
+
+def spectral_test(
+    pg: Periodogram,
+    model: LinearPeriodModel,
+    n_free: int,
+    rng: np.random.Generator | None = None,
+    replicas: int = GOF_REPLICAS,
+) -> dict[str, Any]:
+    """Goodness of fit: the periodogram against the model's expectation, band by band.
+
+    The statistic adds, over up to :data:`GOF_BANDS` frequency bands, the square of
+    each band's residual sum mapped to a normal through a Gamma law. The tapered
+    ordinates of a steep spectrum are correlated, so that statistic is not χ²: its
+    law is found by a parametric bootstrap instead — ``replicas`` series drawn from the
+    fitted linear model (its own generator), each scored the same way — and the
+    p-value is the share of replicas scoring at least as high (the parameters are not
+    refitted per replica, which makes the test a little conservative).
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    bands = max(n_free + 2, min(GOF_BANDS, pg.m // 25))
+    statistic = _band_statistic(pg, model, bands)
+    higher = sum(
+        _band_statistic(Periodogram(model.simulate(pg.n, rng)), model, bands) >= statistic
+        for _ in range(replicas)
+    )
     return {
-        "test": "spectral bands (Whittle residuals, Gamma-to-normal, chi-square)",
+        "test": "spectral bands (debiased Whittle residuals), parametric bootstrap",
         "statistic": statistic,
-        "dof": int(dof),
-        "p_value": float(stats.chi2.sf(statistic, dof)),
+        "dof": int(bands - n_free),
+        "p_value": (1.0 + higher) / (1.0 + replicas),
+        "replicas": replicas,
     }
 
 
@@ -451,7 +474,7 @@ def fit(
     return FitResult(
         parameters=parameters,
         statistics=table,
-        goodness_of_fit=spectral_test(pg, post.model(u_est), len(params)),
+        goodness_of_fit=spectral_test(pg, post.model(u_est), len(params), rng),
         model=model.to_dict(),
         config=est_cfg,
         method={

@@ -18,7 +18,7 @@ things, and horolab's fit rests on telling them apart:
 
 Periods are then y_k = T* + g (a_k + η_k / 2) + w_k: a kick during period k changes
 that period by half its effect on average, and the rest of its timing effect is white,
-var(w) = s_p² + g² s_a² / 12. The spectral density of y is
+var(w) = s_p² + g² s_a² / 12. The spectral density of y is::
 
     S(ω) = s_a² g² |1/2 + e^{-iω} / (1 − ρ e^{-iω})|² + s_p² + g² s_a² / 12,
 
@@ -260,7 +260,7 @@ class Periodogram:
 
     The likelihood is the *debiased* Whittle likelihood (Sykulski et al., Biometrika
     2019): each ordinate is compared with its exact expectation for a record of n
-    periods, Ī(ω_j) = Σ_{|h|<n} (1 − |h|/n) γ(h) e^{−iω_j h}, rather than with S(ω_j).
+    periods, ``Ī(ω_j) = Σ_{|h|<n} (1 − |h|/n) γ(h) exp(−iω_j h)``, rather than with S(ω_j).
     A clock of high Q remembers its amplitude for hundreds of periods, so its spectrum is
     steep and a record of a few relaxation times leaks power from the low frequencies
     into the rest; the expected periodogram carries that leakage, S does not. The
@@ -270,16 +270,19 @@ class Periodogram:
     Parameters
     ----------
     periods_s : the series (its mean is removed: that changes no ordinate at j ≥ 1), s.
+    taper_fraction : the Tukey taper's cosine fraction (0: none, the raw periodogram,
+        whose ordinates are closer to independent: the goodness-of-fit test uses it).
     """
 
-    def __init__(self, periods_s: np.ndarray) -> None:
+    def __init__(self, periods_s: np.ndarray, taper_fraction: float = TAPER_FRACTION) -> None:
         from scipy.signal.windows import tukey
 
         y = np.asarray(periods_s, dtype=float)
         n = y.size
         m = (n - 1) // 2
-        w = tukey(n, TAPER_FRACTION)
+        w = tukey(n, taper_fraction)
         spec = np.fft.rfft(w * (y - y.mean()))
+        self.series = y
         self.n = n
         self.m = m
         self.omega = 2.0 * np.pi * np.arange(1, m + 1) / n

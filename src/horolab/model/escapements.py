@@ -63,6 +63,18 @@ class Escapement:
         δT = (1 / (I A ω0³)) ∮ M_E(θ) cos θ dθ: a torque in phase with the velocity
         (sin θ) leaves the period alone, one in phase with the displacement acts as a
         change of stiffness. Exact to first order in M_E and to O(A²) in the orbit.
+
+        Parameters
+        ----------
+        pendulum : Pendulum
+            The pendulum the escapement drives (its inertia and ω0).
+        amplitude_rad : float
+            The amplitude A, rad.
+
+        Returns
+        -------
+        float
+            δT, s (negative: the clock gains).
         """
         raise NotImplementedError
 
