@@ -98,10 +98,7 @@ def load_measured(args: argparse.Namespace):
         from ..audio.listen import listen
 
         heard = listen(path, method="robust", progress=False)
-        periods = heard.periods.period_s if hasattr(heard.periods, "period_s") else None
-        if periods is None:
-            periods = heard.periods["period_s"]
-        return periods, {"path": str(path), "kind": "recording (listen, robust)"}
+        return heard.periods.period_s, {"path": str(path), "kind": "recording (listen, robust)"}
     from ..analysis.loading import load_period_record
 
     rec = load_period_record(path, input=args.input, ticks_per_period=args.ticks_per_period)
