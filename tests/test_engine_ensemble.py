@@ -8,6 +8,7 @@ import pytest
 from horolab import (
     ChronometerEscapement,
     Clock,
+    GasNoise,
     GrasshopperEscapement,
     Integration,
     MaxwellBoltzmannNoise,
@@ -16,7 +17,7 @@ from horolab import (
     simulate,
 )
 from horolab.engine import lanes as L
-from horolab.engine.ensemble import lane_layout
+from horolab.engine.ensemble import ensemble_groups, lane_layout
 from horolab.errors import HorolabError
 from horolab.simulate import simulate_ensemble
 
@@ -62,11 +63,28 @@ def test_each_clock_is_independent_of_its_companions():
     _same(pair[1], together[1])
 
 
-def test_ensemble_rejects_mixed_noise_kinds():
-    with pytest.raises(ValueError, match="one noise kind"):
-        simulate_ensemble(
-            [_clock(), _clock(noise=MaxwellBoltzmannNoise())], periods=3, seeds=[1, 2]
-        )
+def test_a_mixed_ensemble_is_grouped_by_what_a_kernel_call_shares():
+    """Schemes, noise kinds, two gas tables and escapement codes mixed: one group per
+    kernel call (the two gas tables apart), and each clock's result is its single run."""
+    gas = [GasNoise(torque_scale_Nm=s, samples=500) for s in (1e-3, 2e-3)]
+    clocks = [
+        _clock(),
+        _clock(noise=MaxwellBoltzmannNoise(amplitude_Nm=0.05, sign="random")),
+        _clock(noise=gas[0]),
+        _clock(noise=gas[1]),
+        _clock(dt=2e-3, scheme="rk4-events"),
+        _clock(esc=ChronometerEscapement(0.02, 0.03)),
+        _clock(q=500.0),
+        _clock(noise=gas[0], torque=0.02),
+    ]
+    assert ensemble_groups(clocks) == [[0, 6], [1], [2, 7], [3], [4], [5]]
+    seeds = np.random.SeedSequence(3).spawn(len(clocks))
+    together = simulate_ensemble(clocks, periods=5, seeds=seeds)
+    for clock, seed, res in zip(clocks, seeds, together, strict=True):
+        _same(res, simulate(clock, periods=5, seed=seed))
+
+
+def test_ensemble_needs_a_seed_per_clock():
     with pytest.raises(HorolabError, match="seeds for"):
         simulate_ensemble([_clock()], periods=3, seeds=[1, 2])
 

@@ -27,12 +27,13 @@ from horolab import (
 from horolab.engine import initial_state
 from horolab.engine import kernel as K
 from horolab.engine import lanes as L
+from horolab.engine import rules as R
 from horolab.engine.driver import draw_raw, kernel_args
 from horolab.engine.ensemble import pack_lanes
 from horolab.engine.kernel_events import integrate_chunk_events
 from horolab.engine.reference import reference_run, reference_run_events
 from horolab.engine.rng import seed_state
-from horolab.model.escapements import ESCAPEMENTS
+from horolab.model.escapements import ESCAPEMENTS, DeadbeatEscapement, RecoilEscapement
 from horolab.model.noise import NOISES
 
 # One representative of every registered model; a new registry entry without one fails.
@@ -46,6 +47,12 @@ ESCAPEMENT_CASES = {
         ChronometerEscapement(0.05, 0.05, "one"),
         ChronometerEscapement(0.05, 0.05, "both"),
     ],
+    # lifts wide enough for steps of a millisecond (the run starts at rest at 0.3 rad)
+    "deadbeat": [
+        DeadbeatEscapement(0.05, 0.2, 0.1),
+        DeadbeatEscapement(0.05, 0.2, 0.0),
+    ],
+    "recoil": [RecoilEscapement(0.02, 0.2)],
     "none": [NoEscapement()],
 }
 NOISE_CASES = {
@@ -255,7 +262,7 @@ def test_literal_mb_noise_mean_matches_closed_form():
     mb = MaxwellBoltzmannNoise()
     kn = mb.kernel_noise(2e-5)
     u = (np.arange(200000) + 0.5) / 200000  # midpoint rule on U(0, 1)
-    vals = np.array([K.noise_torque(kn.code, kn.params, kn.table, x) for x in u[::50]])
+    vals = np.array([R.noise_torque(kn.code, kn.params, kn.table, x) for x in u[::50]])
     lane = np.array([_lane_noise(kn, x) for x in u[::50]])
     np.testing.assert_allclose(lane, vals, rtol=4e-15, atol=1e-300)
     exact = np.sqrt(0.9 / (2 * np.pi)) * (1 - np.exp(-100 / 1.8)) / 10  # docs/model.md C7: ≈ 0.0379
@@ -307,7 +314,7 @@ def test_lane_noise_transform_equals_scalar_one(noise):
     kn = noise.kernel_noise(1e-3)
     grid = np.linspace(-4.0, 4.0, 801) if kn.raw == 1 else (np.arange(2000) + 0.5) / 2000
     for x in grid:
-        want = K.noise_torque(kn.code, kn.params, kn.table, x)
+        want = R.noise_torque(kn.code, kn.params, kn.table, x)
         # (the mean-removed form subtracts p4: its error scales with |M| + p4)
         scale = abs(want) + abs(kn.params[4])
         assert _lane_noise(kn, x) == pytest.approx(want, rel=0, abs=4e-15 * scale + 1e-300)
@@ -316,4 +323,40 @@ def test_lane_noise_transform_equals_scalar_one(noise):
 def _lane_noise(kn, x: float) -> float:
     table = kn.table if kn.table.size else np.zeros(1)
     p = kn.params
-    return L.noise_torque(kn.code, p[0], p[1], p[2], p[3], p[4], table, x)
+    return R.noise_torque_lane(kn.code, p[0], p[1], p[2], p[3], p[4], table, x)
+
+
+@dataclasses.dataclass(frozen=True)
+class _UnknownEscapement(ChronometerEscapement):
+    def kernel_params(self) -> tuple[int, float, float, float]:
+        return (99, 0.005, 0.05, 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class _UnknownUniformNoise(NoNoise):
+    def kernel_noise(self, dt_s: float):
+        from horolab.model.noise import RAW_UNIFORM, KernelNoise
+
+        return KernelNoise(9, RAW_UNIFORM, np.zeros(8), np.zeros(0))
+
+
+def test_kernels_refuse_unknown_codes():
+    """An unknown escapement or noise code (a uniform one included, which no longer
+    falls through to the table) is refused before any kernel runs, on every path; the
+    rules themselves give NaN for one, never a silent zero."""
+    with pytest.raises(ValueError, match="escapement code 99"):
+        kernel_args(Clock(escapement=_UnknownEscapement()))
+    with pytest.raises(ValueError, match="noise code 9"):
+        kernel_args(Clock(noise=_UnknownUniformNoise()))
+    with pytest.raises(ValueError, match="noise code 9"):
+        simulate(Clock(noise=_UnknownUniformNoise()), periods=2, seed=0)
+    with pytest.raises(ValueError, match="noise code 9"):
+        L.kernels(1, 9)
+    with pytest.raises(ValueError, match="raw kind"):
+        R.check_codes(1, 3, 1)
+    R.check_codes(6, 3, 2)  # a known pair passes
+    table = np.zeros(1)
+    assert np.isnan(R.escapement_torque(99, 1.0, 0.1, 0.0, 0.05, 1.0, 1.0))
+    assert R.escapement_torque(0, 1.0, 0.1, 0.0, 0.05, 1.0, 1.0) == 0.0
+    assert np.isnan(R.noise_torque_scalar(9, 1.0, 0.0, 0.0, 0.0, 0.0, table, 0.5))
+    assert np.isnan(R.noise_torque_lane(9, 1.0, 0.0, 0.0, 0.0, 0.0, table, 0.5))

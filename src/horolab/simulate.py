@@ -216,8 +216,10 @@ def simulate_ensemble(
     """Simulate many clocks at once (in parallel over clocks, all cores).
 
     Each result equals ``simulate(clocks[i], periods, seeds[i])`` exactly. The clocks
-    must share the integration scheme and the noise kind; their parameters, steps and
-    seeds may differ. ``seeds`` defaults to ``SeedSequence(None).spawn(len(clocks))``.
+    may differ in everything: they run in one kernel call per group of what a call
+    shares (scheme, noise code, raw numbers, noise table, and for the fixed step the
+    escapement code; :func:`horolab.engine.ensemble.ensemble_groups`), the one place
+    an ensemble is grouped. ``seeds`` defaults to ``SeedSequence(None).spawn(len(clocks))``.
     """
     periods = _check_periods(periods)
     if seeds is None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,6 +18,7 @@ from ..model import Clock, GrasshopperEscapement, NoEscapement
 from ..model.noise import KernelNoise
 from . import kernel as K
 from .rng import fill_raw
+from .rules import check_codes
 
 DEFAULT_BLOCK_STEPS = 1 << 18
 
@@ -107,8 +109,24 @@ def draw_raw(
     return out
 
 
-def kernel_args(clock: Clock) -> tuple:
-    """The scalar and array arguments of :func:`kernel.integrate_chunk` for ``clock``."""
+class KernelArgs(NamedTuple):
+    """A clock's numbers as the kernels take them (SI units)."""
+
+    k: float  # m g L / I, s⁻²
+    c: float  # γ / I, s⁻¹
+    inv_i: float  # 1 / I, kg⁻¹ m⁻²
+    gamma: float  # γ, N m s
+    dt: float  # Δt, s
+    esc: np.ndarray  # float64[4]: the escapement's code, p0, p1, p2
+    kn: KernelNoise  # the noise's code, raw kind, parameters and table
+
+
+def kernel_args(clock: Clock) -> KernelArgs:
+    """The kernels' arguments for ``clock``; refuses codes the rules do not implement.
+
+    Every kernel path (lanes, RK4 with events, the limit-cycle search) takes its
+    arguments from here, so an unknown escapement or noise code never reaches a kernel.
+    """
     p = clock.pendulum
     inertia = p.inertia
     k = p.gravity_torque_Nm / inertia
@@ -117,7 +135,8 @@ def kernel_args(clock: Clock) -> tuple:
     dt = clock.integration.dt_s
     esc = np.array(clock.escapement.kernel_params(), dtype=np.float64)
     kn = clock.noise.kernel_noise(dt)
-    return k, c, 1.0 / inertia, gamma, dt, esc, kn
+    check_codes(int(esc[0]), kn.code, kn.raw)
+    return KernelArgs(k, c, 1.0 / inertia, gamma, dt, esc, kn)
 
 
 def expected_duration_s(clock: Clock, crossings: int, amplitude_rad: float) -> float:

@@ -26,6 +26,7 @@ from . import kernel as K
 from . import lanes as L
 from .driver import (
     DEFAULT_BLOCK_STEPS,
+    KernelArgs,
     RawRun,
     draw_raw,
     expected_duration_s,
@@ -41,26 +42,17 @@ MAX_BLOCK_VALUES = 1 << 21
 
 
 @njit(cache=True, nogil=True)
-def _events_each(
-    active,
-    offset,
-    n_raw,
-    st,
-    ist,
-    raw,
-    k,
-    c,
-    inv_i,
-    gamma,
-    dt,
-    esc,
-    ncode,
-    npar,
-    table,
-    cross,
-    ticks,
-):
-    """The event scheme for every active clock in turn (it has no interleaved form)."""
+def _events_each(active, offset, n_raw, raw, state, pars, noise, out):
+    """The event scheme for every active clock in turn (it has no interleaved form).
+
+    Bundles (tuples of per-clock arrays): ``state`` = (st, ist); ``pars`` = (k, c,
+    inv_i, γ, Δt, esc) (:func:`driver.kernel_args`); ``noise`` = (code, params, table),
+    the code and table shared; ``out`` = (cross, ticks). Clock m takes the raw numbers
+    ``raw[m, offset[m]:n_raw[m]]``; ``offset`` is advanced."""
+    st, ist = state
+    k, c, inv_i, gamma, dt, esc = pars
+    ncode, npar, table = noise
+    cross, ticks = out
     for m in range(st.shape[0]):
         if active[m] and offset[m] < n_raw[m]:
             offset[m] += integrate_chunk_events(
@@ -82,27 +74,12 @@ def _events_each(
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def _events_many(
-    groups,
-    active,
-    offset,
-    n_raw,
-    st,
-    ist,
-    raw,
-    k,
-    c,
-    inv_i,
-    gamma,
-    dt,
-    esc,
-    ncode,
-    npar,
-    table,
-    cross,
-    ticks,
-):
+def _events_many(groups, active, offset, n_raw, raw, state, pars, noise, out):
     """:func:`_events_each` by prange: one contiguous group of clocks per thread."""
+    st, ist = state
+    k, c, inv_i, gamma, dt, esc = pars
+    ncode, npar, table = noise
+    cross, ticks = out
     n = st.shape[0]
     for g in prange(groups):
         lo = g * n // groups
@@ -111,21 +88,19 @@ def _events_many(
             active[lo:hi],
             offset[lo:hi],
             n_raw[lo:hi],
-            st[lo:hi],
-            ist[lo:hi],
             raw[lo:hi],
-            k[lo:hi],
-            c[lo:hi],
-            inv_i[lo:hi],
-            gamma[lo:hi],
-            dt[lo:hi],
-            esc[lo:hi],
-            ncode,
-            npar[lo:hi],
-            table,
-            cross[lo:hi],
-            ticks[lo:hi],
+            (st[lo:hi], ist[lo:hi]),
+            (k[lo:hi], c[lo:hi], inv_i[lo:hi], gamma[lo:hi], dt[lo:hi], esc[lo:hi]),
+            (ncode, npar[lo:hi], table),
+            (cross[lo:hi], ticks[lo:hi]),
         )
+
+
+def event_pars(args: list[KernelArgs]) -> tuple:
+    """The ``pars`` bundle of :func:`_events_each` for clocks with these kernel arguments."""
+    esc = np.stack([a.esc for a in args]) if args else np.zeros((0, 4))
+    columns = (np.array([getattr(a, f) for a in args]) for f in ("k", "c", "inv_i", "gamma", "dt"))
+    return (*columns, esc)
 
 
 #: the event scheme over a group of clocks, and its parallel form. A single group runs
@@ -144,36 +119,53 @@ def run_ensemble(
 ) -> list[RawRun]:
     """Integrate every clock until it has ``crossings`` upward zero crossings (each or per clock).
 
-    The clocks must share the integration scheme and the noise kind (one noise code per
-    call); everything else — pendulum, escapement, Δt, noise parameters, seeds — may
-    differ from clock to clock. Each clock's stream is seeded from its ``rngs`` entry.
+    The clocks may differ in everything — scheme, noise, escapement, pendulum, Δt,
+    seeds: they run in one kernel call per group of :func:`ensemble_groups`. Each
+    clock's stream is seeded from its ``rngs`` entry; a clock's result does not depend
+    on the clocks it runs with.
     """
     m = len(clocks)
     if m == 0:
         return []
-    schemes = {c.integration.scheme for c in clocks}
-    if len(schemes) != 1:
-        raise ValueError("an ensemble shares one integration scheme")
-    kns = [c.noise.kernel_noise(c.integration.dt_s) for c in clocks]
-    if len({(kn.code, kn.raw) for kn in kns}) != 1:
-        raise ValueError("an ensemble shares one noise kind")
-    if kns[0].code == 3 and len({kn.table.tobytes() for kn in kns}) != 1:
-        raise ValueError("an ensemble of gas-noise clocks shares one table")
     need = np.broadcast_to(np.asarray(crossings, dtype=np.int64), (m,))
     streams = [seed_state(r) for r in rngs]
-    if schemes.pop() == "rk4-events":
-        return _run_events(clocks, need, streams, block_steps, progress)
-    # one lane kernel call per escapement code (the code is a constant of the kernel)
     runs: list[RawRun | None] = [None] * m
-    codes = [int(c.escapement.kernel_params()[0]) for c in clocks]
-    for code in sorted(set(codes)):
-        idx = [i for i in range(m) if codes[i] == code]
-        part = _run_lanes(
-            [clocks[i] for i in idx], need[idx], [streams[i] for i in idx], block_steps, progress
-        )
-        for i, r in zip(idx, part, strict=False):
+    for idx in ensemble_groups(clocks):
+        group = [clocks[i] for i in idx]
+        run = _run_events if group[0].integration.scheme == "rk4-events" else _run_lanes
+        part = run(group, need[idx], [streams[i] for i in idx], block_steps, progress)
+        for i, r in zip(idx, part, strict=True):
             runs[i] = r
     return runs  # type: ignore[return-value]
+
+
+def ensemble_key(clock: Clock) -> tuple:
+    """What the clocks of one kernel call share: the integration scheme, the noise code,
+    its raw numbers and its table, and for the fixed-step scheme the escapement code
+    (a constant of the lane kernel)."""
+    scheme = clock.integration.scheme
+    kn = clock.noise.kernel_noise(clock.integration.dt_s)
+    code = int(clock.escapement.kernel_params()[0]) if scheme == "verlet" else -1
+    return (scheme, kn.code, kn.raw, kn.table.tobytes(), code)
+
+
+def ensemble_groups(clocks: list[Clock]) -> list[list[int]]:
+    """The clocks' indices grouped by :func:`ensemble_key`, each group in order.
+
+    Parameters
+    ----------
+    clocks : list of Clock
+        The clocks of an ensemble.
+
+    Returns
+    -------
+    list of list of int
+        One list of indices per kernel call, in the order of their first clock.
+    """
+    groups: dict[tuple, list[int]] = {}
+    for i, clock in enumerate(clocks):
+        groups.setdefault(ensemble_key(clock), []).append(i)
+    return list(groups.values())
 
 
 def _limits(clocks: list[Clock], need: np.ndarray) -> tuple[list[float], np.ndarray]:
@@ -299,7 +291,7 @@ def _run_lanes(
     block_steps: int,
     progress,
 ) -> list[RawRun]:
-    """The fixed-step scheme for clocks that share an escapement code, in the lane kernel."""
+    """The fixed-step scheme for clocks of one :func:`ensemble_key`, in the lane kernel."""
     m = len(clocks)
     w = L.WIDTH
     a0, max_steps = _limits(clocks, need)
@@ -398,7 +390,7 @@ def _run_events(
     """The event scheme: the clocks in turn (a group per core) on noise drawn in blocks."""
     m = len(clocks)
     args = [kernel_args(c) for c in clocks]
-    kns = [a[6] for a in args]
+    kns = [a.kn for a in args]
     groups = _groups(m)
     serial, parallel = EVENT_KERNELS
 
@@ -408,14 +400,8 @@ def _run_events(
         else:
             parallel(groups, *args)
 
-    k = np.array([a[0] for a in args])
-    c = np.array([a[1] for a in args])
-    inv_i = np.array([a[2] for a in args])
-    gamma = np.array([a[3] for a in args])
-    dt = np.array([a[4] for a in args])
-    esc = np.stack([a[5] for a in args])
-    npar = np.stack([kn.params for kn in kns])
-    table = kns[0].table
+    pars = event_pars(args)
+    noise = (kns[0].code, np.stack([kn.params for kn in kns]), kns[0].table)
     # keep the noise block of the whole ensemble near 16 MB (results do not depend on
     # it)
     block_steps = int(min(block_steps, max(4096, MAX_BLOCK_VALUES // m)))
@@ -446,26 +432,7 @@ def _run_events(
             busy = active & (offset < n_raw)
             if not busy.any():
                 break
-            many(
-                groups,
-                busy,
-                offset,
-                n_raw,
-                st,
-                ist,
-                raw,
-                k,
-                c,
-                inv_i,
-                gamma,
-                dt,
-                esc,
-                kns[0].code,
-                npar,
-                table,
-                cross,
-                ticks,
-            )
+            many(groups, busy, offset, n_raw, raw, (st, ist), pars, noise, (cross, ticks))
             for i in np.flatnonzero(busy):
                 nc, nt = int(ist[i, K.NCROSS]), int(ist[i, K.NTICK])
                 if nc:

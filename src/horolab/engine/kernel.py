@@ -1,9 +1,9 @@
 """The fixed-step scheme, and the record helpers that every kernel shares.
 
 The scheme runs in the lane kernel (:mod:`horolab.engine.lanes`); this module holds
-its definition, the escapement and noise torques in their scalar form (the event
-scheme uses them), the event location on the step's Hermite interpolant, and the
-writing of crossing records.
+its definition, the event location on the step's Hermite interpolant, and the
+writing of crossing records. The escapement and noise rules that every kernel calls
+are in :mod:`horolab.engine.rules`.
 
 Scheme (the paper's fixed step Δt, noise ξ_n held over the step; docs/model.md, C5). With
 k = m g L / I, c = γ / I and M_E the escapement torque::
@@ -38,8 +38,6 @@ any chunks; the lane kernel keeps the same fields in its own layout):
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -52,68 +50,6 @@ IST_SIZE = 3
 # columns of the crossing buffer
 C_TIME, C_EIN, C_EDISS, C_ENOISE, C_AMAX, C_AMIN, C_OMEGA = range(7)
 C_COLS = 7
-
-
-@njit(cache=True, nogil=True, inline="always")
-def sign(x: float) -> float:
-    if x > 0.0:
-        return 1.0
-    if x < 0.0:
-        return -1.0
-    return 0.0
-
-
-@njit(cache=True, nogil=True, inline="always")
-def escapement_torque(code, p0, p1, p2, alpha, omega, relay):
-    """Escapement torque M_E, N m (codes in :mod:`horolab.model.escapements`)."""
-    if code == 1:
-        return p0 * relay
-    if code == 2 or code == 3:
-        g = sign(alpha - p1 * sign(omega))
-        return -p0 * g if code == 2 else p0 * g
-    if code == 4:
-        if abs(alpha) < p1 and (p2 > 0.5 or omega > 0.0):
-            return p0 * sign(omega)
-        return 0.0
-    return 0.0
-
-
-@njit(cache=True, nogil=True, inline="always")
-def noise_torque_scalar(code, p0, p1, p2, p3, p4, table, r):
-    """Noise torque M_N from one raw random number r (normal or uniform), N m.
-
-    ``p0..p4`` are the noise's kernel parameters (:mod:`horolab.model.noise`).
-    """
-    if code == 1:
-        return p0 * r
-    if code == 2:
-        u = r
-        sgn = 1.0
-        if p3 == 1.0:
-            u = 2.0 * r
-            if u >= 1.0:
-                u -= 1.0
-                sgn = -1.0
-        v = p2 * u
-        val = p0 * v * math.exp(-p1 * v * v)
-        if p3 == 1.0:
-            return sgn * val
-        if p3 == 2.0:
-            return val - p4
-        return val
-    if code == 3:
-        n = table.shape[0]
-        i = int(r * n)
-        if i >= n:
-            i = n - 1
-        return p0 * table[i]
-    return 0.0
-
-
-@njit(cache=True, nogil=True, inline="always")
-def noise_torque(code, p, table, r):
-    """:func:`noise_torque_scalar` with the parameters as an array ``p``."""
-    return noise_torque_scalar(code, p[0], p[1], p[2], p[3], p[4], table, r)
 
 
 @njit(cache=True, nogil=True)
@@ -170,47 +106,25 @@ def turning_point(a0, w0, w1, dt, a_max, a_min):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def crossing(
-    cross,
-    m,
-    nc,
-    n,
-    dt,
-    a0,
-    a1,
-    w0,
-    w1,
-    acc_in,
-    acc_diss,
-    acc_noise,
-    d_in,
-    d_diss,
-    d_noise,
-    a_max,
-    a_min,
-    in_scale,
-    diss_scale,
-    noise_scale,
-):
-    """Record an upward zero crossing in ``cross[m, nc]``; returns the updated accumulators.
+def crossing(cross, m, nc, n, dt, ends, acc, d, scale):
+    """Record an upward zero crossing in ``cross[m, nc]``; returns ``nc`` and ``acc`` updated.
 
-    The records' energies are the accumulated ones times ``in_scale``, ``diss_scale``
-    and ``noise_scale`` (the lane kernel accumulates without the constant factors)."""
+    Bundles (tuples): ``ends`` = (α0, α1, ω0, ω1), the step's ends; ``acc`` = (E_in,
+    E_diss, E_noise, α_max, α_min), the sums and extremes since the last crossing;
+    ``d`` = (ΔE_in, ΔE_diss, ΔE_noise), the step's terms; ``scale``: the factors of the
+    three energies in the records (the lane kernel accumulates without them)."""
+    a0, a1, w0, w1 = ends
+    acc_in, acc_diss, acc_noise, a_max, a_min = acc
+    d_in, d_diss, d_noise = d
     if a0 < 0.0 and a1 >= 0.0:
         th = hermite_root(a0, a1, w0, w1, dt, 0.0)
         cross[m, nc, C_TIME] = (n + th) * dt
-        cross[m, nc, C_EIN] = in_scale * (acc_in + th * d_in)
-        cross[m, nc, C_EDISS] = diss_scale * (acc_diss + th * d_diss)
-        cross[m, nc, C_ENOISE] = noise_scale * (acc_noise + th * d_noise)
+        cross[m, nc, C_EIN] = scale[0] * (acc_in + th * d_in)
+        cross[m, nc, C_EDISS] = scale[1] * (acc_diss + th * d_diss)
+        cross[m, nc, C_ENOISE] = scale[2] * (acc_noise + th * d_noise)
         cross[m, nc, C_AMAX] = a_max
         cross[m, nc, C_AMIN] = a_min
         cross[m, nc, C_OMEGA] = hermite_slope(a0, a1, w0, w1, dt, th)
-        return (
-            nc + 1,
-            (1.0 - th) * d_in,
-            (1.0 - th) * d_diss,
-            (1.0 - th) * d_noise,
-            -np.inf,
-            np.inf,
-        )
-    return nc, acc_in + d_in, acc_diss + d_diss, acc_noise + d_noise, a_max, a_min
+        rest = 1.0 - th
+        return nc + 1, (rest * d_in, rest * d_diss, rest * d_noise, -np.inf, np.inf)
+    return nc, (acc_in + d_in, acc_diss + d_diss, acc_noise + d_noise, a_max, a_min)

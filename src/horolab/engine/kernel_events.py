@@ -6,9 +6,9 @@ an intensity q (σ = √(q/Δt) per step, so its effect does not depend on Δt):
 * each step is classical fourth-order Runge–Kutta for (α, ω) with the escapement
   torque and the noise torque held constant over it;
 * when the escapement torque would change inside a step (the grasshopper relay
-  reaching ±α_r, a chronometer impulse starting or ending, a memoryless form
-  switching at a turning point), the instant is located on the cubic Hermite
-  interpolant of the tentative step and the step is split there, so the
+  reaching ±α_r, an impulse starting or ending at the edge of a lift, a memoryless
+  form or the deadbeat's friction reversing at a turning point), the instant is
+  located on the cubic Hermite interpolant of the tentative step and the step is split there, so the
   discontinuity falls on a sub-step boundary and costs no accuracy;
 * energies are exact per segment for the piecewise-constant torques (M·Δα) and
   Simpson's rule on the Hermite interpolant of ω for the damping loss.
@@ -31,6 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..model import escapements as E
 from .kernel import (
     A_MAX,
     A_MIN,
@@ -51,12 +52,10 @@ from .kernel import (
     RELAY,
     SIN,
     STEP,
-    escapement_torque,
     hermite_root,
     hermite_slope,
-    noise_torque,
-    sign,
 )
+from .rules import escapement_torque, event_tick, noise_torque
 
 
 @njit(cache=True, nogil=True)
@@ -167,7 +166,7 @@ def segment(acc, t0, a0, w0, h, k, c, gamma, inv_i, m, xi, cross, nc):
 def event_fraction(code, p1, s, a0, a1, w0, w1, g0, g1, h):
     """θ of the first instant in the step where the escapement torque changes; −1 if none."""
     best = 2.0
-    if code == 1:
+    if code == E.RELAY:
         level = p1 if s > 0.0 else -p1
         if (s > 0.0 and a1 >= level) or (s < 0.0 and a1 <= level):
             return hermite_root(a0, a1, w0, w1, h, level)
@@ -184,7 +183,14 @@ def event_fraction(code, p1, s, a0, a1, w0, w1, g0, g1, h):
 def integrate_chunk_events(
     st, ist, raw, k, c, inv_i, gamma, dt, esc, ncode, npar, table, cross, ticks
 ):
-    """Same contract as :func:`horolab.engine.kernel.integrate_chunk`, RK4 with events."""
+    """Advance one clock by one step per entry of ``raw`` (its raw noise numbers), RK4
+    with events; returns the steps done.
+
+    ``st``, ``ist``: the clock's state (:mod:`horolab.engine.kernel`), advanced in
+    place; ``k, c, inv_i, gamma, dt``: the pendulum and step (:func:`driver.kernel_args`);
+    ``esc``: the escapement's (code, p0, p1, p2); ``ncode``, ``npar``, ``table``: the
+    noise's. Records go to ``cross`` and ``ticks`` with counts in ``ist``; the call
+    stops early when a buffer is (nearly) full."""
     code = int(esc[0])
     p0 = esc[1]
     p1 = esc[2]
@@ -213,9 +219,9 @@ def integrate_chunk_events(
         f = (m0 + xi) * inv_i
         a1, w1 = rk4(a0, w0, dt, k, c, f)
         th = -1.0
-        if code != 0:
+        if code != E.NONE:
             m_end = escapement_torque(code, p0, p1, p2, a1, w1, s)
-            if code == 1 or m_end != m0:
+            if code == E.RELAY or m_end != m0:
                 g0 = -k * math.sin(a0) - c * w0 + f
                 g1 = -k * math.sin(a1) - c * w1 + f
                 th = event_fraction(code, p1, s, a0, a1, w0, w1, g0, g1, dt)
@@ -223,27 +229,14 @@ def integrate_chunk_events(
             a1, w1, nc = segment(acc, t0, a0, w0, dt, k, c, gamma, inv_i, m0, xi, cross, nc)
         else:
             am, wm, nc = segment(acc, t0, a0, w0, th * dt, k, c, gamma, inv_i, m0, xi, cross, nc)
-            if code == 1:
-                side = 1.0 if s > 0.0 else -1.0
+            if code == E.RELAY:
+                # the relay always ticks where it flips
+                emit, side = True, (1.0 if s > 0.0 else -1.0)
                 s = -s
                 m_after = p0 * s
             else:
                 m_after = escapement_torque(code, p0, p1, p2, a1, w1, s)
-                side = 0.0
-                if code == 4:
-                    side = sign(wm)
-                elif m_after != 0.0 and m0 != 0.0:
-                    side = -sign(m_after) if code == 2 else sign(m_after)
-            emit = (
-                code == 1
-                or (code == 4 and m0 == 0.0 and m_after != 0.0)
-                or (
-                    (code == 2 or code == 3)
-                    and m0 != 0.0
-                    and m_after != 0.0
-                    and sign(m0) != sign(m_after)
-                )
-            )
+                emit, side = event_tick(code, p1, a0, a1, wm, m0, m_after)
             if emit:
                 ticks[nt, 0] = t0 + th * dt
                 ticks[nt, 1] = side

@@ -84,9 +84,12 @@ from typing import Any
 import numpy as np
 from numba import literally, njit, prange
 
+from ..model import escapements as E
+from ..model.noise import NOISE_GAUSSIAN, NOISE_MB, NOISE_NONE, NOISE_TABLE
 from . import kernel as K
+from . import rules as R
 from .rng import next_word, normal, normal_fast, normal_slow, unit
-from .vecmath import SIN_SMALL_MAX, bits_of, exp_neg, fma, prefer_wide_vectors, sin_lane, sin_small
+from .vecmath import SIN_SMALL_MAX, bits_of, fma, prefer_wide_vectors, sin_lane, sin_small
 
 #: lanes per vector instruction at the widest (AVX-512, doubles)
 VECTOR = 8
@@ -149,7 +152,7 @@ _INLINE = dict(_FLAGS, inline="always")
 @njit(**_INLINE)
 def _drive(code, p0, m, s, xi):
     """(M_E + ξ)/I: one fused multiply-add for the relay, whose torque is p0·s."""
-    return fma(s, p0, xi) if code == 1 else m + xi
+    return fma(s, p0, xi) if code == E.RELAY else m + xi
 
 
 @njit(**_INLINE)
@@ -163,38 +166,16 @@ def step(code, exact, k, c, damp, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin0):
     :func:`~horolab.engine.vecmath.sin_small`, the same where |α1| ≤ 1 (the vector
     pass flags the other steps, and the event pass redoes them exactly).
     """
-    m0 = K.escapement_torque(code, p0, p1, p2, a0, w0, s)
+    m0 = R.escapement_torque(code, p0, p1, p2, a0, w0, s)
     wh = fma(hdt, fma(-k, sin0, fma(-c, w0, _drive(code, p0, m0, s, xi))), w0)
     a1 = fma(dt, wh, a0)
-    if code == 1:
-        # the relay s = ±1 flips once α·s reaches α_r: at +α_r going out on the +
-        # side, at −α_r on the − side (s·α is exact: the same rule as two comparisons)
-        s = -s if s * a1 >= p1 else s
-    m1 = K.escapement_torque(code, p0, p1, p2, a1, wh, s)
+    # the relay flips after the drift, so the second half-kick sees the switched torque
+    # (s·α is exact: the same rule as two comparisons)
+    s = R.relay_after(code, p1, s, a1)
+    m1 = R.escapement_torque(code, p0, p1, p2, a1, wh, s)
     sin1 = sin_lane(a1) if exact else sin_small(a1)
     w1 = fma(hdt, fma(-k, sin1, _drive(code, p0, m1, s, xi)), wh) * damp
     return a1, w1, s, sin1, m0, m1, wh
-
-
-@njit(**_INLINE)
-def noise_torque(ncode, q0, q1, q2, q3, q4, table, r):
-    """Noise torque from the raw number r: :func:`horolab.engine.kernel.noise_torque_scalar`
-    as selects (``table`` has at least one entry)."""
-    if ncode == 1:
-        return q0 * r
-    if ncode == 2:
-        rnd = q3 == 1.0
-        u2 = 2.0 * r
-        neg = rnd & (u2 >= 1.0)
-        u = (u2 - 1.0 if neg else u2) if rnd else r
-        v = q2 * u
-        val = q0 * v * exp_neg(-q1 * v * v)
-        return (-val if neg else val) if rnd else (val - q4 if q3 == 2.0 else val)
-    if ncode == 3:
-        n = table.shape[0]
-        i = min(int(r * n), n - 1)
-        return q0 * table[i]
-    return 0.0
 
 
 #: words of RS per lane: the generator's four, and the step's first word
@@ -223,10 +204,8 @@ def has_event(code, p1, a0, a1, w0, w1, s0, m0, m1):
     exactly as the vector pass would have booked it, so only the records decide.
     """
     ev = min(a0 * a1, w0 * w1) <= 0.0
-    if code == 1:
-        # the relay flips: :func:`step`'s own test (the compiler computes it once)
-        return ev | (s0 * a1 >= p1)
-    return ev | (m0 != m1)
+    # (the relay's flip is :func:`step`'s own test: the compiler computes it once)
+    return ev | R.may_switch(code, p1, a1, s0, m0, m1)
 
 
 @njit(**_INLINE)
@@ -273,11 +252,12 @@ def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
             S[ix(c, R_XI + odd, j)] = S[ix(c, R_N0, j)] * normal_fast(w)
     elif raw_kind == 2:
         # the noise code as a literal in each loop: a branch on it inside the loop
-        # would keep the loop from vectorising
-        if ncode == 2:
-            _uniform_pass(2, odd, c, width, S, RS, table)
-        else:
-            _uniform_pass(3, odd, c, width, S, RS, table)
+        # would keep the loop from vectorising (each code named: an unknown one has
+        # no kernels, :func:`kernels`)
+        if ncode == NOISE_MB:
+            _uniform_pass(NOISE_MB, odd, c, width, S, RS, table)
+        elif ncode == NOISE_TABLE:
+            _uniform_pass(NOISE_TABLE, odd, c, width, S, RS, table)
 
 
 @njit(**_INLINE)
@@ -287,7 +267,7 @@ def _uniform_pass(ncode, odd, c, width, S, RS, table):
         s0, s1, s2, s3 = _state(RS, c, j)
         w, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
         _set_state(RS, c, j, s0, s1, s2, s3)
-        S[ix(c, R_XI + odd, j)] = noise_torque(
+        S[ix(c, R_XI + odd, j)] = R.noise_torque_lane(
             ncode,
             S[ix(c, R_N0, j)],
             S[ix(c, R_N1, j)],
@@ -367,7 +347,7 @@ def _dynamics_loop(code, c, width, S, odd, wide):
         b0 = odd * SET
         S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + b0, j)] + d_diss
         S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + b0, j)] + d_noise
-        if code != 1:
+        if code != E.RELAY:
             # adding −0.0 leaves a sum as it is (−0.0 included), as no addition would
             S[ix(c, R_EIN, j)] += -0.0 if ev else d_in
     # a separate integer OR over the flags (inside the loop above, or as an early
@@ -379,79 +359,40 @@ def _dynamics_loop(code, c, width, S, odd, wide):
 
 
 @njit(**_FLAGS)
-def _records(
-    code,
-    n,
-    lane,
-    dt,
-    p1,
-    gamma,
-    inertia,
-    xi,
-    a0,
-    w0,
-    s0,
-    a1,
-    w1,
-    s1,
-    m0,
-    m1,
-    wh,
-    acc,
-    cross,
-    ticks,
-    nc,
-    nt,
-):
+def _records(code, n, lane, par, start, end, torques, acc, out):
     """The records of step n of ``lane``, from the step's start and end: a tick, the
-    swing's extremes, an upward zero crossing; ``acc`` = [Σ(M0 + M1)Δα, Σ(ω0 + ω1)Δα,
-    ΣξΔα, α_max, α_min] (torques per unit inertia) is updated: the energies split at a
-    crossing, and written as E_in = ½I·acc[0], E_diss = ½γ·acc[1], E_noise = I·acc[2]."""
-    d_in, d_diss, d_noise = _terms(a0, a1, w0, w1, xi, m0, m1)
-    th = -1.0
-    side = 0.0
-    if code == 1:
-        if s1 != s0:
-            side = 1.0 if s0 > 0.0 else -1.0
-            th = K.hermite_root(a0, a1, w0, w1, dt, side * p1)
-    elif code == 2 or code == 3:
-        if m0 != 0.0 and m1 != 0.0 and K.sign(m0) != K.sign(m1):
-            if K.sign(w0) == K.sign(w1) and w1 != 0.0:
-                th = K.hermite_root(a0, a1, w0, w1, dt, p1 * K.sign(w1))
-            else:
-                th = w0 / (w0 - w1) if w0 != w1 else 0.5
-            side = -K.sign(m1) if code == 2 else K.sign(m1)
-    elif code == 4:
-        if m0 == 0.0 and m1 != 0.0:
-            side = K.sign(wh)
-            th = K.hermite_root(a0, a1, w0, w1, dt, -p1 * side)
+    swing's extremes, an upward zero crossing.
+
+    Bundles (tuples): ``par`` = (Δt, p1, γ, I); ``start`` = (α0, ω0, relay, ξ) and
+    ``end`` = (α1, ω1, relay, ω½) of the step; ``torques`` = (M0, M1) at its ends;
+    ``out`` = (cross, ticks, nc, nt), the record buffers and counts. ``acc`` =
+    [Σ(M0 + M1)Δα, Σ(ω0 + ω1)Δα, ΣξΔα, α_max, α_min] (torques per unit inertia) is
+    updated: the energies split at a crossing, and written as E_in = ½I·acc[0],
+    E_diss = ½γ·acc[1], E_noise = I·acc[2]."""
+    dt, p1, gamma, inertia = par
+    a0, w0, s0, xi = start
+    a1, w1, s1, wh = end
+    m0, m1 = torques
+    cross, ticks, nc, nt = out
+    d = _terms(a0, a1, w0, w1, xi, m0, m1)
+    th, side = R.verlet_tick(code, p1, a0, a1, w0, w1, wh, s0, s1, m0, m1, dt)
     if th >= 0.0:
         ticks[lane, nt[lane], 0] = (n + th) * dt
         ticks[lane, nt[lane], 1] = side
         nt[lane] += 1
     a_max, a_min = K.turning_point(a0, w0, w1, dt, acc[3], acc[4])
-    nc[lane], acc[0], acc[1], acc[2], acc[3], acc[4] = K.crossing(
+    nc[lane], sums = K.crossing(
         cross,
         lane,
         nc[lane],
         n,
         dt,
-        a0,
-        a1,
-        w0,
-        w1,
-        acc[0],
-        acc[1],
-        acc[2],
-        d_in,
-        d_diss,
-        d_noise,
-        a_max,
-        a_min,
-        0.5 * inertia,
-        0.5 * gamma,
-        inertia,
+        (a0, a1, w0, w1),
+        (acc[0], acc[1], acc[2], a_max, a_min),
+        d,
+        (0.5 * inertia, 0.5 * gamma, inertia),
     )
+    acc[0], acc[1], acc[2], acc[3], acc[4] = sums
 
 
 @njit(**_INLINE)
@@ -459,7 +400,7 @@ def _book_run(code, m0, a0, mark, acc_in):
     """E_in of the unflagged steps since the last flagged one, for the relay (code 1):
     its torque M = M0 is constant between flagged steps, so Σ(M + M)Δα telescopes to
     2M·(α0 − α at the end of the last flagged step). Other forms sum it step by step."""
-    return acc_in + (m0 + m0) * (a0 - mark) if code == 1 else acc_in
+    return acc_in + (m0 + m0) * (a0 - mark) if code == E.RELAY else acc_in
 
 
 @njit(**_FLAGS)
@@ -487,7 +428,7 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
         d_in, d_diss, d_noise = _terms(a0, a1, w0, w1, xi, m0, m1)
         S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + b0, j)] + d_diss
         S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + b0, j)] + d_noise
-        if code != 1:
+        if code != E.RELAY:
             S[ix(c, R_EIN, j)] += d_in
         return
     acc[0] = _book_run(code, m0, a0, S[ix(c, R_MARK, j)], S[ix(c, R_EIN, j)])
@@ -496,30 +437,17 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
     acc[2] = S[ix(c, R_ENOISE + b0, j)]
     acc[3] = S[ix(c, R_AMAX, j)]
     acc[4] = S[ix(c, R_AMIN, j)]
-    lane = c * WIDTH + j
+    par = (S[ix(c, R_DT, j)], S[ix(c, R_E1, j)], S[ix(c, R_GAMMA, j)], S[ix(c, R_INERTIA, j)])
     _records(
         code,
         n,
-        lane,
-        S[ix(c, R_DT, j)],
-        S[ix(c, R_E1, j)],
-        S[ix(c, R_GAMMA, j)],
-        S[ix(c, R_INERTIA, j)],
-        xi,
-        a0,
-        w0,
-        s0,
-        a1,
-        w1,
-        s1,
-        m0,
-        m1,
-        wh,
+        c * WIDTH + j,
+        par,
+        (a0, w0, s0, xi),
+        (a1, w1, s1, wh),
+        (m0, m1),
         acc,
-        cross,
-        ticks,
-        nc,
-        nt,
+        (cross, ticks, nc, nt),
     )
     S[ix(c, R_EIN, j)] = acc[0]
     S[ix(c, R_EDISS + b1, j)] = acc[1]
@@ -561,7 +489,7 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
             xi = q0 * z
         elif raw_kind == 2:
             wd, r0, r1, r2, r3 = next_word(r0, r1, r2, r3)
-            xi = noise_torque(ncode, q0, q1, q2, q3, q4, table, unit(wd))
+            xi = R.noise_torque_lane(ncode, q0, q1, q2, q3, q4, table, unit(wd))
         else:
             xi = 0.0
         a1, w1, s1, sn1, m0, m1, wh = step(
@@ -575,31 +503,18 @@ def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, 
                 code,
                 n,
                 0,
-                dt,
-                p1,
-                gamma,
-                inertia,
-                xi,
-                a,
-                w,
-                s,
-                a1,
-                w1,
-                s1,
-                m0,
-                m1,
-                wh,
+                (dt, p1, gamma, inertia),
+                (a, w, s, xi),
+                (a1, w1, s1, wh),
+                (m0, m1),
                 acc,
-                cross,
-                ticks,
-                nc,
-                nt,
+                (cross, ticks, nc, nt),
             )
             e_in, e_diss, e_noise = acc[0], acc[1], acc[2]
             S[ix(0, R_AMAX, 0)], S[ix(0, R_AMIN, 0)] = acc[3], acc[4]
         else:
             d_in, d_diss, d_noise = _terms(a, a1, w, w1, xi, m0, m1)
-            if code != 1:
+            if code != E.RELAY:
                 e_in += d_in
             e_diss += d_diss
             e_noise += d_noise
@@ -705,10 +620,7 @@ def _run(
     return n_steps
 
 
-#: the raw numbers each noise code draws: none, normals, uniforms (Maxwell–Boltzmann,
-#: gas table)
-RAW_OF_NOISE = (0, 1, 2, 2)
-_NOISE_NAMES = ("quiet", "white", "mb", "gas")
+_NOISE_NAMES = {NOISE_NONE: "quiet", NOISE_GAUSSIAN: "white", NOISE_MB: "mb", NOISE_TABLE: "gas"}
 
 
 @dataclass(frozen=True)
@@ -731,12 +643,15 @@ _KERNELS: dict[tuple[bool, int], Kernels] = {}
 
 def variants() -> list[tuple[bool, int]]:
     """Every (relay, noise code) a run may need (``horolab warm-up`` compiles them all)."""
-    return [(relay, ncode) for relay in (True, False) for ncode in range(len(RAW_OF_NOISE))]
+    return [(relay, ncode) for relay in (True, False) for ncode in R.NOISE_CODES]
 
 
 def kernels(code: int, ncode: int) -> Kernels:
-    """The kernels for escapement code ``code`` and noise code ``ncode``, made on first use."""
-    relay = int(code) == 1
+    """The kernels for escapement code ``code`` and noise code ``ncode``, made on first use.
+
+    Raises ValueError for a code the rules do not implement (:func:`rules.check_codes`)."""
+    R.check_codes(code, ncode)
+    relay = int(code) == E.RELAY
     key = (relay, int(ncode))
     k = _KERNELS.get(key)
     if k is None:
@@ -751,7 +666,7 @@ def _named(f, name: str):
 
 
 def _make_kernels(relay: bool, ncode: int) -> Kernels:
-    raw_kind = RAW_OF_NOISE[ncode]
+    raw_kind = R.RAW_OF_NOISE[ncode]
     tag = f"{'relay' if relay else 'forms'}_{_NOISE_NAMES[ncode]}"
     # the escapement family, the noise code and its raw kind are constants of each
     # closure (free variables), so numba prunes the branches of the other variants
@@ -848,11 +763,6 @@ def _make_kernels(relay: bool, ncode: int) -> Kernels:
     return Kernels(one_k, lanes_k, groups_k)
 
 
-def _check_raw(ncode: int, raw_kind: int) -> None:
-    if RAW_OF_NOISE[ncode] != raw_kind:
-        raise ValueError(f"noise code {ncode} draws raw kind {RAW_OF_NOISE[ncode]}, not {raw_kind}")
-
-
 def integrate_lanes(
     code, ncode, raw_kind, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt
 ) -> int:
@@ -872,7 +782,7 @@ def integrate_lanes(
     constant; the other forms share one per noise code (:func:`kernels`). A single
     clock (one chunk of one lane) runs the scalar loop :func:`_run_one`.
     """
-    _check_raw(ncode, raw_kind)
+    R.check_codes(code, ncode, raw_kind)
     k = kernels(code, ncode)
     if widths.shape[0] == 1 and widths[0] == 1:
         return k.one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
@@ -898,7 +808,7 @@ def integrate_groups(
 ) -> None:
     """:func:`integrate_lanes` for each active group of chunks ``bounds[g]:bounds[g+1]``,
     one group per thread; ``steps[g]`` (the group's step count) is advanced."""
-    _check_raw(ncode, raw_kind)
+    R.check_codes(code, ncode, raw_kind)
     kernels(code, ncode).groups(
         bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt
     )

@@ -61,19 +61,14 @@ def return_maps(
     -------
     float64[len(clocks)], rad.
     """
-    from .ensemble import _events_each
+    from .ensemble import _events_each, event_pars
 
     m = len(clocks)
     probes = [_probe(c, dt_s) for c in clocks]
     args = [kernel_args(p) for p in probes]
-    k = np.array([a[0] for a in args])
-    c = np.array([a[1] for a in args])
-    inv_i = np.array([a[2] for a in args])
-    gamma = np.array([a[3] for a in args])
-    dt = np.array([a[4] for a in args])
-    esc = np.stack([a[5] for a in args]) if m else np.zeros((0, 4))
-    npar = np.zeros((m, 8))
-    table = np.zeros(0)
+    pars = event_pars(args)
+    dt = pars[4]
+    noise = (0, np.zeros((m, 8)), np.zeros(0))
     st = np.empty((m, K.ST_SIZE))
     ist = np.empty((m, K.IST_SIZE), dtype=np.int64)
     max_steps = np.empty(m, dtype=np.int64)
@@ -91,10 +86,7 @@ def return_maps(
     while active.any():
         n_raw = np.where(active, np.minimum(_BLOCK, max_steps - ist[:, K.STEP]), 0)
         offset = np.zeros(m, dtype=np.int64)
-        _events_each(
-            active, offset, n_raw, st, ist, raw, k, c, inv_i, gamma, dt, esc, 0, npar, table,
-            cross, ticks,
-        )  # fmt: skip
+        _events_each(active, offset, n_raw, raw, (st, ist), pars, noise, (cross, ticks))
         ist[:, K.NTICK] = 0  # the ticks are not needed
         active &= (ist[:, K.NCROSS] < 2) & (ist[:, K.STEP] < max_steps)
     out = np.full(m, np.nan)

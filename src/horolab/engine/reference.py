@@ -13,7 +13,15 @@ import math
 import numpy as np
 
 from ..model import Clock, GrasshopperEscapement
-from ..model.escapements import ChronometerEscapement, NoEscapement
+from ..model.escapements import (
+    ChronometerEscapement,
+    DeadbeatEscapement,
+    NoEscapement,
+    RecoilEscapement,
+)
+
+#: the escapements that impulse over a lift and release the pallets leaving it
+_LIFT = (DeadbeatEscapement, RecoilEscapement)
 
 
 def _sgn(x: float) -> float:
@@ -31,6 +39,14 @@ def torque_escapement(esc, alpha: float, omega: float, relay: float) -> float:
     if isinstance(esc, ChronometerEscapement):
         active = abs(alpha) < esc.half_width_rad and (esc.swings == "both" or omega > 0)
         return esc.torque_Nm * _sgn(omega) if active else 0.0
+    if isinstance(esc, _LIFT):
+        if abs(alpha) < esc.half_lift_rad:
+            return esc.torque_Nm * _sgn(omega)
+        if isinstance(esc, DeadbeatEscapement):
+            # locking friction on the dead faces, against the motion
+            return -esc.friction_coefficient * esc.torque_Nm * _sgn(omega)
+        # the wheel pushing the pallet back toward the centre
+        return -esc.torque_Nm * _sgn(alpha)
     raise TypeError(esc)
 
 
@@ -162,6 +178,12 @@ def reference_run(clock: Clock, raw: np.ndarray, alpha0: float, relay0: float):
             if m_start[i] == 0 and m_end[i] != 0:
                 side = _sgn(half[i + 1])
                 th = solve_level(a0, a1, w0, w1, dt, -esc.half_width_rad * side)
+        elif isinstance(esc, _LIFT):
+            # released: leaving the lift outwards, the torque switching
+            lift = esc.half_lift_rad
+            if abs(a0) < lift <= abs(a1) and m_start[i] != m_end[i]:
+                side = _sgn(a1)
+                th = solve_level(a0, a1, w0, w1, dt, side * lift)
         if th is not None:
             ticks.append(((i + th) * dt, side))
         if (w0 > 0 and w1 <= 0) or (w0 < 0 and w1 >= 0):
@@ -214,11 +236,13 @@ def reference_run_events(clock: Clock, raw: np.ndarray, alpha0: float, relay0: f
     inertia, gamma, mgl = p.inertia, p.damping_Nms, p.gravity_torque_Nm
     dt = clock.integration.dt_s
     relay_form = isinstance(esc, GrasshopperEscapement) and esc.form == "driving"
-    level = (
-        esc.alpha_r_rad
-        if isinstance(esc, GrasshopperEscapement)
-        else (esc.half_width_rad if isinstance(esc, ChronometerEscapement) else 0.0)
-    )
+    level = 0.0
+    if isinstance(esc, GrasshopperEscapement):
+        level = esc.alpha_r_rad
+    elif isinstance(esc, ChronometerEscapement):
+        level = esc.half_width_rad
+    elif isinstance(esc, _LIFT):
+        level = esc.half_lift_rad
     crossings, ticks = [], []
     acc = {"in": 0.0, "diss": 0.0, "noise": 0.0, "max": -math.inf, "min": math.inf}
 
@@ -306,6 +330,8 @@ def reference_run_events(clock: Clock, raw: np.ndarray, alpha0: float, relay0: f
             m_after = torque_escapement(esc, a1, w1, s)
             if isinstance(esc, ChronometerEscapement):
                 side, emit = _sgn(wm), m0 == 0 and m_after != 0
+            elif isinstance(esc, _LIFT):
+                side, emit = _sgn(a1), abs(a) < level <= abs(a1) and m0 != m_after
             else:
                 emit = m0 != 0 and m_after != 0 and _sgn(m0) != _sgn(m_after)
                 side = -_sgn(m_after) if esc.form == "driving-memoryless" else _sgn(m_after)

@@ -113,19 +113,16 @@ class Context:
         out: list[Run | None] = [self._load(k) for k in keys]
         todo = [i for i, r in enumerate(out) if r is None]
         self.simulations_cached += len(clocks) - len(todo)
-        groups: dict[tuple, list[int]] = {}
-        for i in todo:
-            c = clocks[i]
-            groups.setdefault((c.integration.scheme, c.noise.kind), []).append(i)
-        for idx in groups.values():
+        if todo:
+            # one ensemble: simulate_ensemble groups the clocks into kernel calls
             results = simulate_ensemble(
-                [clocks[i] for i in idx], periods, [seeds[i] for i in idx], progress=self.progress
+                [clocks[i] for i in todo], periods, [seeds[i] for i in todo], progress=self.progress
             )
-            for i, res in zip(idx, results, strict=True):
+            for i, res in zip(todo, results, strict=True):
                 run = Run(configs[i], res.periods, res.ticks, res.summary, res.seed)
                 self._store(keys[i], run)
                 out[i] = run
-            self.simulations_run += len(idx)
+            self.simulations_run += len(todo)
         return [r for r in out if r is not None]
 
     def run_one(self, clock: Clock, periods: int, replicate: int = 0) -> Run:

@@ -7,8 +7,9 @@ Each noise model is a frozen dataclass with a ``kind`` (its name in configs) and
 ``Generator`` seeded by the run, one per step, so a naive reference integrator can
 be fed exactly the same noise.
 
-Kernel codes: 0 none; 1 Gaussian (M_N = σ·z); 2 Maxwell–Boltzmann (M_N = M_N0·V·f(V));
-3 table (M_N drawn from a table of values, e.g. wall-hit impulses of the gear-train gas).
+Kernel codes (named below, shared with the engine's rules, :mod:`horolab.engine.rules`):
+0 none; 1 Gaussian (M_N = σ·z); 2 Maxwell–Boltzmann (M_N = M_N0·V·f(V)); 3 table (M_N
+drawn from a table of values, e.g. wall-hit impulses of the gear-train gas).
 """
 
 from __future__ import annotations
@@ -24,7 +25,10 @@ if TYPE_CHECKING:
     import numpy as np
 
 MB_SIGNS = ("paper", "random", "mean-removed")
+#: The raw random numbers a noise draws: none, standard normals, uniforms on [0, 1).
 RAW_NONE, RAW_NORMAL, RAW_UNIFORM = 0, 1, 2
+#: The noise codes of the kernels (module docstring).
+NOISE_NONE, NOISE_GAUSSIAN, NOISE_MB, NOISE_TABLE = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)
@@ -82,7 +86,7 @@ class NoNoise(Noise):
     kind: ClassVar[str] = "none"
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:
-        return KernelNoise(0, RAW_NONE, _params(), _empty())
+        return KernelNoise(NOISE_NONE, RAW_NONE, _params(), _empty())
 
 
 @dataclass(frozen=True)
@@ -130,7 +134,7 @@ class WhiteNoise(Noise):
         return self.std_torque_Nm(dt_s) ** 2 * dt_s
 
     def kernel_noise(self, dt_s: float) -> KernelNoise:
-        return KernelNoise(1, RAW_NORMAL, _params(self.std_torque_Nm(dt_s)), _empty())
+        return KernelNoise(NOISE_GAUSSIAN, RAW_NORMAL, _params(self.std_torque_Nm(dt_s)), _empty())
 
 
 @dataclass(frozen=True)
@@ -208,7 +212,7 @@ class MaxwellBoltzmannNoise(Noise):
             float(mode),
             self._literal_mean() if self.sign == "mean-removed" else 0.0,
         )
-        return KernelNoise(2, RAW_UNIFORM, p, _empty())
+        return KernelNoise(NOISE_MB, RAW_UNIFORM, p, _empty())
 
 
 GAS_SOURCES = ("run", "fit")
@@ -292,7 +296,9 @@ class GasNoise(Noise):
         u = self.table()
         offset = float(np.mean(u)) if self.sign == "mean-removed" else 0.0
         tab = self.torque_scale_Nm * (u - offset)
-        return KernelNoise(3, RAW_UNIFORM, _params(1.0), np.ascontiguousarray(tab, dtype=float))
+        return KernelNoise(
+            NOISE_TABLE, RAW_UNIFORM, _params(1.0), np.ascontiguousarray(tab, dtype=float)
+        )
 
 
 #: Registry of noise models by config ``kind``.

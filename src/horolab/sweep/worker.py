@@ -1,8 +1,8 @@
 """The one function every executor runs: a batch of sweep points → their rows.
 
 :func:`run_points` is the only place where a sweep calls the simulator. Points of a
-batch that share the integration scheme and the noise kind run as one ensemble
-(:func:`horolab.simulate_ensemble`, the lane kernel: SIMD across points); each row is
+batch that ask for the same number of periods run as one ensemble
+(:func:`horolab.simulate_ensemble`, which groups them into kernel calls); each row is
 exactly what :func:`run_point` — a single :func:`horolab.simulate` — gives for that
 point (a clock's result does not depend on the clocks it ran with). Both are pure,
 module-level functions (picklable by reference), used unchanged in-process, in a
@@ -31,7 +31,8 @@ def _row(point: Point, result) -> dict[str, Any]:
 def run_points(points: list[Point]) -> list[dict[str, Any]]:
     """Simulate a batch of sweep points; one row per point, in the batch's order.
 
-    Points that share the scheme and the noise kind (and table) run as one ensemble.
+    Points that ask for the same number of periods run as one ensemble
+    (:func:`horolab.simulate_ensemble` groups them into kernel calls).
 
     Parameters
     ----------
@@ -44,11 +45,9 @@ def run_points(points: list[Point]) -> list[dict[str, Any]]:
         One row per point, as :func:`run_point` returns it.
     """
     clocks = [clock_from_config(p.config) for p in points]
-    groups: dict[tuple, list[int]] = {}
-    for i, c in enumerate(clocks):
-        kn = c.noise.kernel_noise(c.integration.dt_s)
-        key = (c.integration.scheme, kn.code, kn.raw, kn.table.tobytes(), points[i].periods)
-        groups.setdefault(key, []).append(i)
+    groups: dict[int, list[int]] = {}
+    for i, p in enumerate(points):
+        groups.setdefault(p.periods, []).append(i)
     rows: list[dict[str, Any] | None] = [None] * len(points)
     for idx in groups.values():
         results = simulate_ensemble(
