@@ -17,6 +17,7 @@ _MODULES = {
     "total-error": "total_error",
     "accuracy-vs-entropy": "accuracy_vs_entropy",
     "escapements": "escapements",
+    "escapement-error": "escapement_error",
     "self-similarity": "self_similarity",
     "box-counting": "box_counting",
     "dimension-vs-length": "dimension_vs_length",

@@ -1,15 +1,20 @@
-"""Fig. 6: N against ΔS for the grasshopper and the chronometer escapement, same pendulum.
+"""Fig. 6: N against ΔS for four escapements on the same pendulum.
 
 The fig5 pendulum with Q = 4000 and the paper's white noise. The chronometer
 (docs/model.md, C4) impulses once per period, along the motion, while |α| < 0.05 rad; its
 torques are chosen so that it supplies the same energy per period as the
 grasshopper at each grid point (M_c·2δ = 4·M_F0·α_r), so the two curves span the same ΔS.
+The deadbeat and the recoil escapement (their default lifts, 2° and 3°) impulse over
+their lift with the torque that gives the same impulse, M·2λ/2·2 = 4·M_F0·α_r: the
+recoil then supplies the grasshopper's energy exactly, the deadbeat that less what
+its locking friction takes (so its curve starts at a lower ΔS for the same torque).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..model.escapements import DeadbeatEscapement, RecoilEscapement
 from .accuracy_vs_entropy import draw_curves, grasshopper_clocks
 from .base import Context, FigureOutput, clock_with, tidy
 from .common import fig5_config, new_figure, torque_grid_Nm
@@ -17,12 +22,13 @@ from .regions import curve, ratio_at_equal_entropy, regions
 
 NAME = "escapements"
 LABEL = "fig_6"
-TITLE = "Grasshopper against chronometer escapement"
+TITLE = "Grasshopper, chronometer, deadbeat and recoil escapements"
 CAPTION = (
-    "N = (T̄/σ_T)² against the entropy per period for the grasshopper and a chronometer "
-    "escapement (one impulse per period at |α| < 0.05 rad) on the same pendulum (fig5, "
-    "Q = 4000, white noise 0.1 Ncm per 20 µs). The chronometer's torque is set to supply "
-    "the same energy per period as the grasshopper at each point."
+    "N = (T̄/σ_T)² against the entropy per period for the grasshopper, a chronometer "
+    "escapement (one impulse per period at |α| < 0.05 rad), a Graham deadbeat (lift 2°, "
+    "locking friction 0.1) and an anchor recoil escapement (lift 3°) on the same pendulum "
+    "(fig5, Q = 4000, white noise 0.1 Ncm per 20 µs). The other escapements' torques are "
+    "set to give the grasshopper's impulse per period at each point."
 )
 Q = 4000.0
 HALF_WIDTH_RAD = 0.05
@@ -52,15 +58,38 @@ def compute(ctx: Context) -> FigureOutput:
         ],
         periods,
     )
+    # the same impulse per period over the lift as the grasshopper's 4·M_F0·α_r
+    lifts = {"deadbeat": DeadbeatEscapement(), "recoil": RecoilEscapement()}
+    lift_torques = {k: torques * alpha_r / e.half_lift_rad for k, e in lifts.items()}
+    lift_runs = {
+        k: ctx.run(
+            [
+                clock_with(
+                    fig5_config(),
+                    pendulum={"quality_factor": Q},
+                    escapement={"kind": k, "torque_Nm": float(t)},
+                    integration={"transient_periods": transient},
+                )
+                for t in lift_torques[k]
+            ],
+            periods,
+        )
+        for k in lifts
+    }
     curves = {"grasshopper": curve(torques, grass), "chronometer": curve(chrono_torques, chrono)}
+    curves.update({k: curve(lift_torques[k], lift_runs[k]) for k in lifts})
     info = {k: regions(v) for k, v in curves.items()}
     fig, axes = new_figure(height=5.2)
-    draw_curves(axes[0, 0], curves, info, "Accuracy vs entropy: grasshopper and chronometer")
+    draw_curves(axes[0, 0], curves, info, "Accuracy vs entropy: four escapements")
     numbers = dict(info)
     ratio = ratio_at_equal_entropy(
         curves["chronometer"], curves["grasshopper"], info["chronometer"], info["grasshopper"]
     )
     numbers["N_ratio_chronometer_over_grasshopper_at_equal_entropy"] = ratio
+    for k in lifts:
+        numbers[f"N_ratio_{k}_over_grasshopper_at_equal_entropy"] = ratio_at_equal_entropy(
+            curves[k], curves["grasshopper"], info[k], info["grasshopper"]
+        )
     g, c = info["grasshopper"], info["chronometer"]
     diff = abs(g["slope_loglog"] - c["slope_loglog"])
     numbers["slope_difference"] = diff
@@ -83,6 +112,8 @@ def compute(ctx: Context) -> FigureOutput:
         "grasshopper_torques_Nm": torques.tolist(),
         "chronometer_torques_Nm": chrono_torques.tolist(),
         "chronometer_half_width_rad": HALF_WIDTH_RAD,
+        **{f"{k}_torques_Nm": lift_torques[k].tolist() for k in lifts},
+        **{f"{k}_lift_angle_rad": e.lift_angle_rad for k, e in lifts.items()},
         "periods_per_point": periods,
     }
     return FigureOutput(tidy(**series), numbers, fig, settings)
