@@ -279,7 +279,7 @@ class _LiftEscapement(Escapement):
 
 @dataclass(frozen=True)
 class DeadbeatEscapement(_LiftEscapement):
-    """Graham's deadbeat escapement (docs/model.md).
+    """Graham's deadbeat escapement (docs/model.md, C4a).
 
     Over the lift, |α| < λ/2, the escape wheel impulses the pallets along the motion,
     M·sgn(α'); beyond it a tooth rests on a dead (locking) face, concentric with the
@@ -325,7 +325,7 @@ class DeadbeatEscapement(_LiftEscapement):
 
 @dataclass(frozen=True)
 class RecoilEscapement(_LiftEscapement):
-    """The anchor (recoil) escapement (docs/model.md).
+    """The anchor (recoil) escapement (docs/model.md, C4a).
 
     Over the lift, |α| < λ/2, the impulse M·sgn(α') as the deadbeat's; beyond it the
     pallet's face is inclined to the wheel, whose torque keeps pushing it back toward
