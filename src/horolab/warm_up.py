@@ -7,9 +7,9 @@ run that makes one group of variants compile (or load):
 
 * the event scheme (RK4 with events), serial and parallel, which also finds limit
   cycles;
-* the fixed scheme's lane kernel for each escapement family (the relay, the other
-  forms) and noise kind: the single-clock loop, the vector lanes and their parallel
-  groups;
+* the fixed scheme's lane kernel for each escapement code (every registered kind at
+  its defaults, and each grasshopper form) and noise kind: the single-clock loop, the
+  vector lanes and their parallel groups;
 * the Appendix A gas.
 """
 
@@ -19,11 +19,8 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
-#: (label, escapement config, noise config) of the fixed-scheme variants
-_FAMILIES = (
-    ("grasshopper relay", {"kind": "grasshopper", "torque_Nm": 0.002, "alpha_r_rad": 0.05}),
-    ("other escapement forms", {"kind": "chronometer", "torque_Nm": 0.005}),
-)
+#: the escapement of the event scheme's warm-up: the paper's relay
+_RELAY = {"kind": "grasshopper", "torque_Nm": 0.002, "alpha_r_rad": 0.05}
 _NOISES = (
     ("no noise", {"kind": "none"}),
     ("white noise", {"kind": "white", "std_Nm": 1e-3}),
@@ -57,6 +54,21 @@ def _config(escapement: dict, noise: dict, scheme: str = "verlet") -> dict:
     }
 
 
+def _escapements() -> list[tuple[str, dict]]:
+    """(label, escapement config) for each escapement code, which the fixed scheme
+    compiles apart: every registered kind at its defaults, the grasshopper in each form."""
+    from .model.escapements import ESCAPEMENTS, GRASSHOPPER_FORMS
+
+    out = []
+    for kind in ESCAPEMENTS:
+        if kind == "grasshopper":
+            out += [(f"grasshopper ({f})", dict(_RELAY, form=f)) for f in GRASSHOPPER_FORMS]
+        else:
+            label = f"{kind} escapement" if kind != "none" else "no escapement"
+            out.append((label, {"kind": kind}))
+    return out
+
+
 def _runs(cfg: dict, sizes: tuple[int, ...] = (1, _ENSEMBLE)) -> None:
     from .config import clock_from_config
     from .simulate import simulate_ensemble
@@ -70,7 +82,7 @@ def _events() -> None:
     from .config import clock_from_config
     from .engine.limit_cycle import limit_cycle_amplitude
 
-    cfg = _config(_FAMILIES[0][1], _NOISES[1][1], "rk4-events")
+    cfg = _config(_RELAY, _NOISES[1][1], "rk4-events")
     _runs(cfg, (1, 2))
     clock = clock_from_config(cfg)
     limit_cycle_amplitude(clock, 0.3)
@@ -86,7 +98,7 @@ def steps() -> list[Step]:
     """The warm-up's steps, in order."""
     out = [Step("event scheme (RK4 with events) and the limit-cycle search", _events)]
     out.append(Step("Appendix A gas", _gas))
-    for fam, esc in _FAMILIES:
+    for fam, esc in _escapements():
         for noise_label, noise in _NOISES:
             cfg = _config(esc, noise)
             out.append(Step(f"fixed scheme, {fam}, {noise_label}", lambda cfg=cfg: _runs(cfg)))

@@ -50,13 +50,13 @@ two calls of the passes, so every row offset in the vector loops stays a constan
 A single clock runs a scalar loop (:func:`_run_one`) over the same functions in the
 same order, with its state in registers.
 
-Compilation. Each (escapement family, noise kind) — the relay or the other forms,
-and one of the four noise codes — has kernels of its own, made on first use
-(:func:`kernels`) with the family and the noise as constants: the single-clock loop,
-the lanes of one thread and their parallel groups. A command compiles only what it
-runs (the first ``horolab simulate`` of the relay with white noise: its single-clock
-loop alone), and numba caches each on disk. The dynamics loops are shared between
-the noise kinds (compiled once per family, parity and width).
+Compilation. Each (escapement code, noise code) has kernels of its own, made on
+first use (:func:`kernels`) with both codes as constants, so each loop holds its own
+escapement's and noise's rules alone (:mod:`horolab.engine.rules`): the single-clock
+loop, the lanes of one thread and their parallel groups. A command compiles only what
+it runs (the first ``horolab simulate`` of the relay with white noise: its
+single-clock loop alone), and numba caches each on disk. The dynamics loops are
+shared between the noise kinds (compiled once per escapement code, parity and width).
 
 No floating-point contraction or reassociation is allowed (fused multiply-adds are
 explicit and correctly rounded everywhere), so a lane computes the same bits in a
@@ -318,11 +318,15 @@ def _dynamics_pass(relay, code, c, width, S, odd, wide):
     returns whether any lane is flagged. ``wide`` (a literal): sin_lane in full, for a
     chunk with a lane beyond |α| = 1; otherwise its small-angle branch alone."""
     literally(relay)
+    literally(code)
     literally(odd)
     literally(wide)
     prefer_wide_vectors()
     # (one call site: the relay passes its code as the literal 1; two calls, one
-    # under each branch of a test on ``relay``, would each inline the whole loop)
+    # under each branch of a test on ``relay``, would each inline the whole loop.
+    # The code a literal: each escapement's loop holds its own rule alone, as a
+    # branch on a run-time code among many would keep the loop from vectorising
+    # well; the kernels that call it are specialised on the code in turn)
     return _dynamics_loop(code, c, width, S, odd, wide)
 
 
@@ -625,12 +629,12 @@ _NOISE_NAMES = {NOISE_NONE: "quiet", NOISE_GAUSSIAN: "white", NOISE_MB: "mb", NO
 
 @dataclass(frozen=True)
 class Kernels:
-    """The compiled kernels of one variant (the relay or the other escapement forms, and
-    one noise code): :func:`integrate_lanes` and :func:`integrate_groups` pick them.
+    """The compiled kernels of one variant (an escapement code and a noise code):
+    :func:`integrate_lanes` and :func:`integrate_groups` pick them.
 
     Each variant is compiled on its first use only (and cached on disk), with its
-    escapement family and noise kind as constants: a command compiles the variants it
-    runs, not all of them.
+    escapement and noise codes as constants: a command compiles the variants it runs,
+    not all of them.
     """
 
     one: Any  # a single clock: the scalar loop
@@ -638,12 +642,12 @@ class Kernels:
     groups: Any  # groups of chunks, one per thread (prange)
 
 
-_KERNELS: dict[tuple[bool, int], Kernels] = {}
+_KERNELS: dict[tuple[int, int], Kernels] = {}
 
 
-def variants() -> list[tuple[bool, int]]:
-    """Every (relay, noise code) a run may need (``horolab warm-up`` compiles them all)."""
-    return [(relay, ncode) for relay in (True, False) for ncode in R.NOISE_CODES]
+def variants() -> list[tuple[int, int]]:
+    """Every (escapement code, noise code) a run may need."""
+    return [(code, ncode) for code in R.ESCAPEMENT_CODES for ncode in R.NOISE_CODES]
 
 
 def kernels(code: int, ncode: int) -> Kernels:
@@ -651,11 +655,10 @@ def kernels(code: int, ncode: int) -> Kernels:
 
     Raises ValueError for a code the rules do not implement (:func:`rules.check_codes`)."""
     R.check_codes(code, ncode)
-    relay = int(code) == E.RELAY
-    key = (relay, int(ncode))
+    key = (int(code), int(ncode))
     k = _KERNELS.get(key)
     if k is None:
-        k = _KERNELS[key] = _make_kernels(relay, int(ncode))
+        k = _KERNELS[key] = _make_kernels(*key)
     return k
 
 
@@ -665,11 +668,13 @@ def _named(f, name: str):
     return f
 
 
-def _make_kernels(relay: bool, ncode: int) -> Kernels:
+def _make_kernels(fcode: int, ncode: int) -> Kernels:
     raw_kind = R.RAW_OF_NOISE[ncode]
-    tag = f"{'relay' if relay else 'forms'}_{_NOISE_NAMES[ncode]}"
-    # the escapement family, the noise code and its raw kind are constants of each
+    relay = fcode == E.RELAY
+    tag = f"{'relay' if relay else f'esc{fcode}'}_{_NOISE_NAMES[ncode]}"
+    # the escapement code, the noise code and its raw kind are constants of each
     # closure (free variables), so numba prunes the branches of the other variants
+    # (the ``code`` argument is the same number, for the callers' one signature)
     if relay:
 
         def one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
@@ -702,14 +707,14 @@ def _make_kernels(relay: bool, ncode: int) -> Kernels:
         def one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
             prefer_wide_vectors()
             return _run_one(
-                code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt
+                fcode, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt
             )
 
         def lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
             prefer_wide_vectors()
             return _run(
                 0,
-                code,
+                fcode,
                 ncode,
                 raw_kind,
                 widths,
@@ -753,7 +758,7 @@ def _make_kernels(relay: bool, ncode: int) -> Kernels:
             for g in prange(bounds.shape[0] - 1):
                 if active[g]:
                     steps[g] += _run(
-                        0, code, ncode, raw_kind, widths, bounds[g], bounds[g + 1], steps[g],
+                        0, fcode, ncode, raw_kind, widths, bounds[g], bounds[g + 1], steps[g],
                         n_steps, S, RS, table, cross, ticks, nc, nt,
                     )  # fmt: skip
 
@@ -778,9 +783,9 @@ def integrate_lanes(
     they become; ``table`` has at least one entry). ``step0`` is the lanes' step
     count, the same for all of them (its parity picks the state set).
 
-    The relay (code 1, the paper's escapement) has kernels of its own with the code a
-    constant; the other forms share one per noise code (:func:`kernels`). A single
-    clock (one chunk of one lane) runs the scalar loop :func:`_run_one`.
+    Each escapement code has kernels of its own per noise code, the codes constants
+    (:func:`kernels`); the relay's (code 1, the paper's escapement) alone has the wide
+    loop. A single clock (one chunk of one lane) runs the scalar loop :func:`_run_one`.
     """
     R.check_codes(code, ncode, raw_kind)
     k = kernels(code, ncode)
