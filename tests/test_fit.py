@@ -77,6 +77,49 @@ def test_goodness_of_fit_rejects_a_wrong_model():
     assert ko["p_value"] == pytest.approx(1 / (ko["replicas"] + 1))  # beyond every replica
 
 
+def test_the_refitted_bootstrap_gives_uniform_p_values_on_the_models_own_law():
+    """Forty series of the linear model (its own ARMA generator), each fitted by its
+    maximum and tested with the refitted bootstrap: the share of p < 0.25 is within
+    three binomial standard errors of 0.25, and the p-values pass a KS test against
+    the uniform law. Scoring the replicas against the measured series' own fit
+    instead (no refit) gives a higher mean p-value on the same series: that is the
+    conservatism the refit removes."""
+    from scipy import stats
+
+    from horolab.fit.api import (
+        _log_expected_jacobian,
+        _maximise,
+        _Posterior,
+        calibrate_length,
+        spectral_test,
+    )
+    from horolab.fit.lna import Periodogram
+    from horolab.fit.params import clip_inside, free_parameters, get_value
+
+    cfg = _config("pendulum.quality_factor=1000")
+    model = linear_period_model(clock_from_config(cfg))
+    params = free_parameters(cfg, None)
+    refit, fixed = [], []
+    for trial in range(40):
+        periods = model.simulate(800, np.random.default_rng(500 + trial))
+        c = calibrate_length(cfg, float(periods.mean()))
+        pg = Periodogram(periods)
+        post = _Posterior(c, params, pg)
+        u0 = clip_inside(
+            params, np.array([q.to_internal(float(get_value(c, q.key))) for q in params])
+        )
+        u = _maximise(post, u0)
+        jac = _log_expected_jacobian(post, u)
+        args = (pg, post.model(u), len(params))
+        refit.append(spectral_test(*args, np.random.default_rng(trial), 59, jac)["p_value"])
+        fixed.append(spectral_test(*args, np.random.default_rng(trial), 59)["p_value"])
+    refit = np.array(refit)
+    share = float(np.mean(refit < 0.25))
+    assert abs(share - 0.25) <= 3 * math.sqrt(0.25 * 0.75 / refit.size), share
+    assert stats.kstest(refit, "uniform").pvalue > 0.01
+    assert np.mean(fixed) > np.mean(refit)
+
+
 @pytest.fixture(scope="module")
 def small_clock(tmp_path_factory):
     """A quick clock (T ≈ 1 s, Q = 300, strong noise) simulated in full: the 'measured' data."""

@@ -59,3 +59,24 @@ def test_predicted_heating_time():
     assert predicted_heating_time(p) == pytest.approx(101.27, abs=0.05)
     assert predicted_heating_time(p.replace(initial_kT=predicted_temperature(p))) == 0.0
     assert math.isnan(predicted_heating_time(p.replace(kick_sd=0.0)))
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [{"dt": 1e300}, {"dt": 1.0}, {"dt": 0.01, "initial_kT": 1e6}],
+)
+def test_a_step_that_jumps_neighbours_is_refused(changes):
+    with pytest.raises(HorolabError, match=r"dt = .*mean gap.*use dt <=") as info:
+        GasParams(**changes)
+    assert "\n" not in str(info.value)
+
+
+def test_the_suggested_step_limit_is_accepted_and_just_above_refused():
+    import re
+
+    with pytest.raises(HorolabError) as info:
+        GasParams(dt=1.0)
+    limit = float(re.search(r"use dt <= ([0-9.e+-]+)", str(info.value)).group(1))
+    GasParams(dt=limit * 0.99)
+    with pytest.raises(HorolabError):
+        GasParams(dt=limit * 1.02)

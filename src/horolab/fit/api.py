@@ -248,15 +248,31 @@ def _sample(
     return chain, info
 
 
-def _band_statistic(pg: Periodogram, model: LinearPeriodModel, bands: int) -> float:
+def _band_statistic(power: np.ndarray, expected: np.ndarray, bands: int) -> float:
     """Σ over bands of z², z the band's sum of residuals mapped to a normal through the
     Gamma law it would have if the residuals were independent Exp(1) variables."""
-    r = pg.residuals(model)
+    r = power / expected
     z = []
     for part in np.array_split(r, bands):
         cdf = stats.gamma.cdf(part.sum(), a=part.size)
         z.append(stats.norm.ppf(np.clip(cdf, 1e-300, 1 - 1e-16)))
     return float(np.sum(np.square(z)))
+
+
+def _refit_expected(
+    power: np.ndarray, expected: np.ndarray, jacobian: np.ndarray | None
+) -> np.ndarray:
+    """The expected periodogram refitted to ``power`` by one Fisher-scoring step.
+
+    With D = ∂log E/∂u at the fit, Whittle's score is Dᵀ(I/E − 1) and its information
+    DᵀD; the step δ = (DᵀD)⁻¹Dᵀ(I/E − 1) moves the fit to the series, and the
+    expectation becomes E·exp(Dδ). To first order that is the refitted maximum, at the
+    cost of a least-squares solve.
+    """
+    if jacobian is None:
+        return expected
+    delta = np.linalg.lstsq(jacobian, power / expected - 1.0, rcond=None)[0]
+    return expected * np.exp(np.clip(jacobian @ delta, -50.0, 50.0))
 
 
 def spectral_test(
@@ -265,6 +281,7 @@ def spectral_test(
     n_free: int,
     rng: np.random.Generator | None = None,
     replicas: int = GOF_REPLICAS,
+    jacobian: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Goodness of fit: the periodogram against the model's expectation, band by band.
 
@@ -273,15 +290,44 @@ def spectral_test(
     ordinates of a steep spectrum are correlated, so that statistic is not χ²: its
     law is found by a parametric bootstrap instead — ``replicas`` series drawn from the
     fitted linear model (its own generator), each scored the same way — and the
-    p-value is the share of replicas scoring at least as high (the parameters are not
-    refitted per replica, which makes the test a little conservative).
+    p-value is the share of replicas scoring at least as high.
+
+    Parameters
+    ----------
+    pg : Periodogram
+        The measured series' periodogram.
+    model : LinearPeriodModel
+        The fitted model.
+    n_free : int
+        Free parameters fitted (they take degrees of freedom from the bands).
+    rng : numpy.random.Generator, optional
+        The replicas' generator (default: seeded with 0).
+    replicas : int
+        How many bootstrap series.
+    jacobian : numpy.ndarray, optional
+        ∂log E[I(ω_j)]/∂u at the fit (one column per free parameter). With it every
+        series, the measured one and each replica, is scored against the model
+        refitted to it (one Fisher-scoring step, :func:`_refit_expected`): the
+        bootstrap of a composite hypothesis, whose p-values are uniform where the
+        model holds. Without it the replicas are scored against ``model`` itself,
+        which makes the test conservative (a fit matches its own data better than
+        the replicas it makes).
+
+    Returns
+    -------
+    dict
+        ``test``, ``statistic``, ``dof``, ``p_value``, ``replicas`` and ``refit``.
     """
     rng = np.random.default_rng(0) if rng is None else rng
     bands = max(n_free + 2, min(GOF_BANDS, pg.m // 25))
-    statistic = _band_statistic(pg, model, bands)
+    expected = pg.expected(model)
+
+    def score(power: np.ndarray) -> float:
+        return _band_statistic(power, _refit_expected(power, expected, jacobian), bands)
+
+    statistic = score(pg.power)
     higher = sum(
-        _band_statistic(Periodogram(model.simulate(pg.n, rng)), model, bands) >= statistic
-        for _ in range(replicas)
+        score(Periodogram(model.simulate(pg.n, rng)).power) >= statistic for _ in range(replicas)
     )
     return {
         "test": "spectral bands (debiased Whittle residuals), parametric bootstrap",
@@ -289,7 +335,27 @@ def spectral_test(
         "dof": int(bands - n_free),
         "p_value": (1.0 + higher) / (1.0 + replicas),
         "replicas": replicas,
+        "refit": "one Fisher-scoring step per series" if jacobian is not None else "none",
     }
+
+
+def _log_expected_jacobian(post: _Posterior, u: np.ndarray) -> np.ndarray | None:
+    """∂log E[I(ω_j)]/∂u at ``u`` by central differences (None where a step leaves the
+    model's domain)."""
+    k = len(post.free)
+    width = post.bounds[:, 1] - post.bounds[:, 0]
+    cols = []
+    for i in range(k):
+        h = np.zeros(k)
+        h[i] = 1e-4 * width[i]
+        try:
+            up, down = (post.pg.expected(post.model(u + s * h)) for s in (1.0, -1.0))
+        except HorolabError:
+            return None
+        if not (np.all(up > 0) and np.all(down > 0)):
+            return None
+        cols.append((np.log(up) - np.log(down)) / (2.0 * h[i]))
+    return np.column_stack(cols)
 
 
 def rate_s_per_day(mean_period_s: float, reference_period_s: float) -> float:
@@ -474,7 +540,9 @@ def fit(
     return FitResult(
         parameters=parameters,
         statistics=table,
-        goodness_of_fit=spectral_test(pg, post.model(u_est), len(params), rng),
+        goodness_of_fit=spectral_test(
+            pg, post.model(u_est), len(params), rng, jacobian=_log_expected_jacobian(post, u_est)
+        ),
         model=model.to_dict(),
         config=est_cfg,
         method={

@@ -62,6 +62,10 @@ MAX_PARTICLES = 100_000
 #: about one hit per 30 steps, 3·10⁸ steps.
 MAX_WALL_HITS = 10_000_000
 
+#: The most a step may move a particle at the typical speed, as a fraction of the mean
+#: gap between neighbours (the paper's gas moves 0.09 of it).
+MAX_STEP_GAP_FRACTION = 0.5
+
 #: Kick distributions the model knows.
 KICKS = ("normal", "uniform")
 
@@ -142,6 +146,25 @@ class GasParams:
             raise HorolabError(
                 f"{self.n_particles} particles of diameter {self.diameter} do not fit "
                 f"between walls {self.length} apart: need n_particles * diameter < length"
+            )
+        self._check_step_resolves_contacts()
+
+    def _check_step_resolves_contacts(self) -> None:
+        """A step must move a particle at the gas's typical speed by less than the mean
+        gap between neighbours (:data:`MAX_STEP_GAP_FRACTION` of it): the contact rule
+        orders one collision per pair per step, so a step that jumps several neighbours
+        gives a gas that is not the model's."""
+        kt = max(predicted_temperature(self), self.initial_kT)
+        if not 0 < kt < math.inf:
+            return
+        move = self.dt * math.sqrt(kt)
+        gap = self.free_length / (self.n_particles + 1)
+        if not move <= MAX_STEP_GAP_FRACTION * gap:
+            raise HorolabError(
+                f"dt = {self.dt!r}: a step moves a particle at the typical speed "
+                f"sqrt(kT) = {math.sqrt(kt):.3g} by {move:.3g}, more than "
+                f"{MAX_STEP_GAP_FRACTION:g} x the mean gap {gap:.3g}; use dt <= "
+                f"{_dt_limit(self):.3g} (or a slower gas)"
             )
 
     @property
@@ -242,3 +265,20 @@ def predicted_heating_time(params: GasParams, band: float = 0.1) -> float:
     target = 1 - band if e0 < 1 else 1 + band
     integral, _ = quad(lambda e: 1.0 / (1.0 - e**1.5), e0, target)
     return (kt / 2) / power * abs(integral)
+
+
+def _dt_limit(params: GasParams) -> float:
+    """The largest step the contact check allows for ``params``' other values.
+
+    With kicks, kT ∝ dt^(-2/3), so the move dt·√kT grows as dt^(2/3): the bound is
+    solved in closed form from the current step (and a fixed ``initial_kT``, linear).
+    """
+    gap = MAX_STEP_GAP_FRACTION * params.free_length / (params.n_particles + 1)
+    kt = predicted_temperature(params)
+    limits = []
+    if 0 < kt < math.inf:
+        move = params.dt * math.sqrt(kt)
+        limits.append(params.dt * (gap / move) ** 1.5)
+    if params.initial_kT > 0:
+        limits.append(gap / math.sqrt(params.initial_kT))
+    return min(limits)
