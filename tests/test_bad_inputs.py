@@ -269,3 +269,28 @@ def test_gas_noise_kicks_are_the_gas_kicks():
     from horolab.model.noise import GAS_KICKS
 
     assert GAS_KICKS == KICKS
+
+
+def test_a_full_disk_after_the_work_is_one_line_and_leaves_the_users_file(
+    files, capsys, monkeypatch
+):
+    """The disk fills while the results are written: one line naming the cause, exit
+    status 1, and the file already there is left as it was (the write is atomic)."""
+    import errno
+
+    import horolab.io
+
+    target = files / "kept.csv"
+    target.write_text("the user's own file\n")
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(target))
+
+    monkeypatch.setattr(horolab.io.os, "replace", full)
+    monkeypatch.chdir(files)
+    code = main(["gas", "--steps", "3000", "--seed", "1", "--out", "kept.csv", "--force"])
+    err = capsys.readouterr().err.strip()
+    assert code == 1
+    assert len(err.splitlines()) == 1 and "No space left on device" in err, err
+    assert target.read_text() == "the user's own file\n"
+    assert not [p for p in files.iterdir() if p.name.startswith(".kept.csv.")]

@@ -74,6 +74,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("horolab: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:
+        # the system refused a read or a write after the checks passed (a full disk, a
+        # file removed meanwhile): one line and status 1; the outputs are written
+        # atomically, so no file of the user's is left half-written or replaced
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"horolab: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 1
     except BrokenPipeError:
         return 0
 
