@@ -26,7 +26,7 @@ from horolab.fit.statistics import adev_factors
 from horolab.fit.twin import run_twins, twin_configs
 from horolab.simulate import simulate_ensemble
 
-CLOCKS = 20  # per case
+CLOCKS = 40  # per case
 PERIODS = 1500
 STEPS = 300
 
@@ -149,7 +149,7 @@ def _model_choice(data: dict) -> list[dict]:
             ll = {}
             for model in (noise, other):
                 ll[model] = fit(
-                    p, _config(model, 4000.0), seed=i, steps=60, simulate_twin=False
+                    p, _config(model, 4000.0), seed=i, steps=60, simulate_twin=False, gof_replicas=0
                 ).loglike_max
             right += ll[noise] > ll[other]
             diffs.append(ll[noise] - ll[other])

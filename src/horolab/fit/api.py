@@ -393,6 +393,7 @@ def fit(
     executor: Any | None = None,
     batches: int = 1,
     simulate_twin: bool = True,
+    gof_replicas: int = GOF_REPLICAS,
     reference_period_s: float | None = None,
 ) -> FitResult:
     """Fit the free parameters of a clock model to a measured period series.
@@ -414,6 +415,8 @@ def fit(
         :class:`~horolab.sweep.DaskExecutor`) for the twins; None runs them here.
     batches : tasks the twins are cut into (one per worker is right).
     simulate_twin : False skips step 3 (statistics get no twin values).
+    gof_replicas : bootstrap series of the goodness-of-fit test (0 skips the test:
+        ``goodness_of_fit`` is then ``{"test": "not run", ...}`` with a None p-value).
     reference_period_s : a nominal period: the rate in s/day is then reported too.
 
     Returns
@@ -540,8 +543,17 @@ def fit(
     return FitResult(
         parameters=parameters,
         statistics=table,
-        goodness_of_fit=spectral_test(
-            pg, post.model(u_est), len(params), rng, jacobian=_log_expected_jacobian(post, u_est)
+        goodness_of_fit=(
+            spectral_test(
+                pg,
+                post.model(u_est),
+                len(params),
+                rng,
+                gof_replicas,
+                jacobian=_log_expected_jacobian(post, u_est),
+            )
+            if gof_replicas > 0
+            else {"test": "not run", "statistic": None, "dof": None, "p_value": None}
         ),
         model=model.to_dict(),
         config=est_cfg,

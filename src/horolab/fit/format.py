@@ -33,6 +33,8 @@ def format_fit(result: FitResult, source: dict[str, Any] | None = None) -> str:
     lines.append(
         f"goodness of fit: {g['test']}: statistic {g['statistic']:.3g} on {g['dof']} dof, "
         f"p = {g['p_value']:.3g}"
+        if g["p_value"] is not None
+        else "goodness of fit: not run"
     )
     m = result.model
     lines.append(
