@@ -38,6 +38,7 @@ docs: $(DOCS_STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs
 	$(BIN)/ruff format --check src tests benchmarks docs
+	$(BIN)/lint-imports
 
 # numba's cache is keyed by the file of each compiled function only: after editing a
 # module whose functions are inlined into kernels elsewhere (engine/vecmath.py,

@@ -8,7 +8,7 @@ The public API: build a :class:`Clock` from the model dataclasses (SI units) and
 import sys
 import types
 
-__version__ = "0.4.0"
+from ._version import __version__
 
 #: Public names and the modules that define them, imported on first use so that
 #: ``import horolab`` (and ``horolab --help``) loads neither numpy nor numba.

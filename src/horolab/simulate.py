@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from ._version import __version__
 from .config import clock_to_config
 from .engine import RawRun, run_clock
 from .engine.ensemble import run_ensemble

@@ -93,7 +93,7 @@ class ListenResult:
 
     def metadata(self, command: str | None = None) -> dict[str, Any]:
         """Everything about how the tables were made, for their JSON sidecars."""
-        from .. import __version__
+        from .._version import __version__
 
         meta: dict[str, Any] = {
             "horolab_version": __version__,

@@ -42,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="horolab",
         description="Simulate, measure and understand how mechanical clocks keep time.",
     )
-    from .. import __version__
+    from .._version import __version__
 
     parser.add_argument("--version", action="version", version=f"horolab {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

@@ -182,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from .. import __version__
+    from .._version import __version__
     from ..audio.synth import (
         BeatSounds,
         SynthSettings,

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..config import clock_from_config, clock_to_config
 from ..io import atomic_write_bytes, to_json, write_json, write_table
 from ..model import Clock

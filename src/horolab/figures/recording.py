@@ -1,26 +1,23 @@
 """Fig. 2: a tick recording with its detected peaks, and the period series it gives.
 
-Also the source of the "measured" clock for the other figures (:func:`measured`):
-with ``--recording FILE`` that file, else a synthetic recording of the LEGO model —
-simulated with the paper's Maxwell–Boltzmann noise, its ticks rendered at 44.1 kHz
-with unequal left/right ticks and 20 dB SNR (cached) — analysed with the paper's
-method (fixed threshold chosen as the paper describes, ±5 % rule), as the paper
-analysed its own recording. The robust method's numbers on the same recording and
+Its recording is the "measured" clock of the other figures
+(:func:`horolab.figures.measured.measured`): with ``--recording FILE`` that file,
+else a synthetic recording of the LEGO model — simulated with the paper's
+Maxwell–Boltzmann noise, its ticks rendered at 44.1 kHz with unequal left/right
+ticks and 20 dB SNR (cached) — analysed with the paper's method (fixed threshold
+chosen as the paper describes, ±5 % rule), as the paper analysed its own
+recording. The robust method's numbers on the same recording and
 the simulation's true periods are given beside it.
 """
 
 from __future__ import annotations
 
-import hashlib
-from pathlib import Path
-
 import numpy as np
 
-from ..audio import SynthSettings, listen, plan, write_wav
-from ..audio.synth import iter_render
-from .base import Context, FigureOutput, clock_with, tidy
-from .common import correlated_errors, lego_config, new_figure
-from .measured import MeasuredRecord
+from ..audio import listen
+from .base import Context, FigureOutput, tidy
+from .common import correlated_errors, new_figure
+from .measured import NOMINAL_PERIOD_S, SYNTH, measured
 
 NAME = "recording"
 LABEL = "fig_2"
@@ -34,50 +31,6 @@ CAPTION = (
     "--recording the recording is synthetic: the LEGO-clock model's ticks rendered at 44.1 kHz "
     "with unequal ticks and 20 dB SNR."
 )
-NOMINAL_PERIOD_S = 1.8
-SYNTH = SynthSettings(sample_rate_hz=44100, snr_db=20.0, right_left_ratio=1.6)
-
-
-def _synthetic(ctx: Context) -> tuple[Path, object]:
-    periods = ctx.pick(150, 2000)
-    run = ctx.run_one(clock_with(lego_config()), periods)
-    t = np.asarray(run.ticks["time_s"], dtype=float)
-    side = np.asarray(run.ticks["side"], dtype=np.int64)
-    t0 = t[0] - 0.5
-    key = hashlib.sha256(f"{run.seed}{periods}{SYNTH}{t.size}{t[-1]!r}".encode()).hexdigest()[:24]
-    path = ctx.cache_dir / f"recording-{key}.wav"
-    if not path.is_file():
-        ctx.cache_dir.mkdir(parents=True, exist_ok=True)
-        p = plan(t - t0, side, SYNTH, seed=np.random.SeedSequence(ctx.seed, spawn_key=(2,)))
-        write_wav(path, iter_render(p), SYNTH.sample_rate_hz, force=True)
-    return path, run
-
-
-def measured(ctx: Context) -> MeasuredRecord:
-    """The measured clock (cached on ``ctx`` for the rest of the run)."""
-    cached = getattr(ctx, "_measured", None)
-    if cached is not None:
-        return cached
-    truth = None
-    if ctx.recording is not None:
-        path = ctx.recording
-        source = f"recording {path.name}, paper's method"
-    else:
-        path, run = _synthetic(ctx)
-        truth = np.asarray(run.periods["period_s"])
-        source = "synthetic recording of the LEGO model, paper's method"
-    res = listen(path, method="paper", nominal_period_s=NOMINAL_PERIOD_S, progress=False)
-    rec = MeasuredRecord(
-        periods_s=np.asarray(res.periods.period_s, dtype=float),
-        start_s=np.asarray(res.periods.start_s, dtype=float),
-        source=source,
-        listen=res,
-        wav_path=str(path),
-        truth_periods_s=truth,
-        real=ctx.recording is not None,
-    )
-    ctx._measured = rec
-    return rec
 
 
 def compute(ctx: Context) -> FigureOutput:

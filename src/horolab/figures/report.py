@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from .. import __version__
+from .._version import __version__
 from ..errors import HorolabError
 from ..io import atomic_write_text, write_json
 from . import FIGURE_NAMES

@@ -222,7 +222,7 @@ class DaskExecutor:
             self._client.run(_share_cores, -per_host[urlparse(addr).hostname], workers=[addr])
 
     def _check_versions(self) -> None:
-        from .. import __version__
+        from .._version import __version__
 
         versions = self._client.run(_horolab_version)
         bad = {w: v for w, v in versions.items() if v != __version__}
@@ -329,6 +329,6 @@ def _worker_start(threads: int, parent_pid: int) -> None:
 
 
 def _horolab_version() -> str:
-    from .. import __version__
+    from .._version import __version__
 
     return __version__

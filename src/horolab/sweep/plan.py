@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..config import apply_set, clock_from_config, clock_to_config
 from ..errors import HorolabError
 from ..simulate import MAX_STEPS, check_run_size, expected_steps
