@@ -24,7 +24,7 @@ def test_defaults_are_the_papers():
         ({"n_particles": 2.5}, "n_particles"),
         ({"n_particles": 101}, "do not fit"),
         ({"diameter": 0.0}, "diameter"),
-        ({"restitution": 0.0}, r"restitution = 0.0: must be in \(0, 1\]"),
+        ({"restitution": 0.0}, r"restitution = 0.0 must be in \(0, 1\]"),
         ({"restitution": 1.01}, "restitution"),
         ({"wall_restitution": -1.0}, "wall_restitution"),
         ({"dt": -0.01}, "dt"),

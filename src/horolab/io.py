@@ -12,7 +12,8 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -106,21 +107,42 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, force: bool = False) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file, then rename)."""
-    p = check_writable(path, force)
+@contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """A temporary file beside ``path`` for a writer to fill; on leaving the block it is
+    flushed to disk and renamed onto ``path`` (readers see the old file or the whole new
+    one, never a part), or removed if the block raised.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write (already checked with :func:`check_writable`).
+
+    Yields
+    ------
+    pathlib.Path
+        The temporary file (created empty, with the mode a new file gets).
+    """
+    p = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-    os.chmod(tmp, _umask_mode())
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
+        os.chmod(tmp, _umask_mode())  # mkstemp makes it private; use the usual mode
+        yield Path(tmp)
+        with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, p)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, force: bool = False) -> Path:
+    """Write ``data`` to ``path`` atomically (:func:`atomic_path`)."""
+    p = check_writable(path, force)
+    with atomic_path(p) as tmp:
+        tmp.write_bytes(data)
     return p
 
 
@@ -185,16 +207,8 @@ def write_table(
         import pyarrow.parquet as pq
 
         table = pa.table({n: a for n, a in zip(names, arrays, strict=True)})
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-        os.close(fd)
-        os.chmod(tmp, _umask_mode())
-        try:
-            pq.write_table(table, tmp)
-            os.replace(tmp, p)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with atomic_path(p) as tmp:
+            pq.write_table(table, str(tmp))
     else:
         lines = [",".join(names)]
         n = lengths.pop() if lengths else 0

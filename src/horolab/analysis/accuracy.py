@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import require
 from ._results import Result
-from ._validate import as_periods, positive
+from ._validate import optional, period_series, positive
 
 SECONDS_PER_DAY = 86400.0
 #: Fewest periods for N and the rate.
@@ -42,7 +42,7 @@ class Accuracy(Result):
 
 def accuracy(periods_s: ArrayLike) -> Accuracy:
     """``N = (T̄/σ_T)²`` of the periods (s), with its standard error."""
-    p = as_periods(periods_s, min_count=MIN_PERIODS)
+    p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
     n = p.size
     mu, sd = float(p.mean()), float(p.std(ddof=1))
     require(sd > 0, "accuracy: all periods are equal; N = (mean/std)^2 is infinite")
@@ -105,7 +105,7 @@ def accumulated_error(
     block_sizes : array_like of int, optional
         Values of ``n``; default octaves 1, 2, 4, ... up to ``len / 8``.
     """
-    p = as_periods(periods_s, min_count=16)
+    p = period_series("periods_s", periods_s, min_count=16)
     n = p.size
     mu, sd = float(p.mean()), float(p.std(ddof=1))
     require(sd > 0, "accumulated_error: all periods are equal")
@@ -157,8 +157,8 @@ class Rate(Result):
 
 def rate(periods_s: ArrayLike, reference_period_s: float | None = None) -> Rate:
     """Rate in s/day against ``reference_period_s`` (default: the mean period, rate 0)."""
-    p = as_periods(periods_s, min_count=MIN_PERIODS)
-    t_ref = positive(reference_period_s, "reference_period_s")
+    p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
+    t_ref = optional(positive, "reference_period_s", reference_period_s)
     mu = float(p.mean())
     t_ref = mu if t_ref is None else t_ref
     n = p.size

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import HorolabError
 from ._results import Result
-from ._validate import as_series
+from ._validate import finite_series
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,14 +141,14 @@ def entropy_budget(
         raise HorolabError(
             "entropy needs the column energy_dissipated_J (a table from horolab simulate)"
         )
-    diss = as_series(table["energy_dissipated_J"], "energy_dissipated_J", min_count=1)
+    diss = finite_series("energy_dissipated_J", table["energy_dissipated_J"], min_count=1)
     temp = temperature_from_config(config)
     n = diss.size
 
     def mean_of(col: str) -> float | None:
         if col not in table:
             return None
-        return float(as_series(table[col], col, min_count=1).mean())
+        return float(finite_series(col, table[col], min_count=1).mean())
 
     e_in, e_noise = mean_of("energy_in_J"), mean_of("energy_noise_J")
     e_change = mean_of("energy_change_J")

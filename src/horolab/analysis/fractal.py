@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import HorolabError, require
 from ._results import Result, internal
-from ._validate import as_series, log_spaced_ints
+from ._validate import finite_series, log_spaced_ints
 
 Cover = Literal["segments", "points"]
 
@@ -310,8 +310,8 @@ def box_counting(
         Counts at every level computed (beyond the fit range too, to show the
         crossover), the fit and its range.
     """
-    tt = as_series(t, "t", min_count=4)
-    yy = as_series(y, "y", min_count=4)
+    tt = finite_series("t", t, min_count=4)
+    yy = finite_series("y", y, min_count=4)
     require(tt.size == yy.size, f"t and y must have equal lengths; got {tt.size} and {yy.size}")
     require(cover in ("segments", "points"), f"cover must be 'segments' or 'points'; got {cover!r}")
     n = tt.size
@@ -426,8 +426,8 @@ def dimension_vs_length(
     k_min : int, optional
         Lowest level fitted (default 1).
     """
-    tt = as_series(t, "t", min_count=4)
-    yy = as_series(y, "y", min_count=4)
+    tt = finite_series("t", t, min_count=4)
+    yy = finite_series("y", y, min_count=4)
     require(tt.size == yy.size, f"t and y must have equal lengths; got {tt.size} and {yy.size}")
     require(
         method in ("windows", "prefix"), f"method must be 'windows' or 'prefix'; got {method!r}"
@@ -519,7 +519,7 @@ def higuchi_dimension(y: ArrayLike, k_max: int | None = None, n_k: int = 12) -> 
     n_k : int
         Number of delays, spaced evenly in log from 1 to ``k_max``.
     """
-    yy = as_series(y, "y", min_count=8)
+    yy = finite_series("y", y, min_count=8)
     n = yy.size
     kmax = min(HIGUCHI_K_MAX, n // 4) if k_max is None else int(k_max)
     require(

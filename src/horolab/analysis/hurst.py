@@ -26,7 +26,7 @@ from scipy.special import gammaln
 
 from ..errors import require
 from ._results import Result
-from ._validate import as_series, log_spaced_ints, need
+from ._validate import finite_series, log_spaced_ints, need
 
 #: Fewest samples DFA accepts (windows of 10 up to n/4).
 MIN_SAMPLES = 64
@@ -127,7 +127,7 @@ def hurst_dfa(
     order : int
         Degree of the detrending polynomial (1 = DFA1).
     """
-    xx = as_series(x, "x", min_count=1)
+    xx = finite_series("x", x, min_count=1)
     need(xx.size, MIN_SAMPLES, "hurst_dfa", "samples")
     require(order in (1, 2, 3), f"order must be 1, 2 or 3; got {order}")
     scales = _scales(xx.size, scale_min, scale_max, max(10, order + 3), xx.size // 4, n_scales)
@@ -197,7 +197,7 @@ def hurst_rs(
         (Anis & Lloyd 1976; Peters 1994), which removes the small-window bias for
         independent samples (it does not remove the bias toward 0.5 at large H).
     """
-    xx = as_series(x, "x", min_count=1)
+    xx = finite_series("x", x, min_count=1)
     need(xx.size, MIN_SAMPLES_RS, "hurst_rs", "samples")
     require(
         correction in ("none", "anis-lloyd"),

@@ -45,7 +45,7 @@ import numpy as np
 
 from ..errors import HorolabError
 from ..io import read_table, sidecar_path
-from ._validate import as_periods, as_series
+from ._validate import finite_series, period_series
 
 InputKind = Literal["auto", "periods", "ticks", "phase"]
 INPUT_KINDS = ("auto", "periods", "ticks", "phase")
@@ -92,7 +92,7 @@ def _is_float(v: Any) -> bool:
 
 
 def _from_ticks(ticks: np.ndarray, ticks_per_period: int, where: str):
-    t = as_series(ticks, f"{where}: tick times", min_count=2)
+    t = finite_series(f"{where}: tick times", ticks, min_count=2)
     d = np.diff(t)
     if np.any(d <= 0):
         i = int(np.flatnonzero(d <= 0)[0])
@@ -186,11 +186,11 @@ def load_period_record(
     else:
         periods = values
     try:
-        periods = as_periods(periods, min_count=1, name="period_s")
+        periods = period_series("period_s", periods, min_count=1)
     except HorolabError as exc:
         raise HorolabError(f"{where}: {exc}") from None
     if start is not None:
-        start = as_series(start, f"{where}: start_s", min_count=1)
+        start = finite_series(f"{where}: start_s", start, min_count=1)
     config = summary = None
     side = sidecar_path(path)
     if side.is_file():
@@ -224,9 +224,9 @@ def _from_phase(
     table: dict[str, np.ndarray], t_name: str, x_name: str, where: str
 ) -> tuple[np.ndarray, np.ndarray, float, list[str]]:
     """Periods, their start times and the reference period τ0 from a time-error log."""
-    t = as_series(_numeric(table, t_name, where), f"{where}: {t_name}", min_count=3)
-    x = PHASE_ERROR_NAMES[x_name] * as_series(
-        _numeric(table, x_name, where), f"{where}: {x_name}", min_count=3
+    t = finite_series(f"{where}: {t_name}", _numeric(table, t_name, where), min_count=3)
+    x = PHASE_ERROR_NAMES[x_name] * finite_series(
+        f"{where}: {x_name}", _numeric(table, x_name, where), min_count=3
     )
     dt = np.diff(t)
     if np.any(dt <= 0):

@@ -17,7 +17,7 @@ from scipy import stats
 
 from ..errors import require
 from ._results import Result
-from ._validate import as_periods
+from ._validate import period_series
 
 #: Fewest periods for moments (skewness and kurtosis need a few more than 2).
 MIN_PERIODS = 4
@@ -53,7 +53,7 @@ class PeriodStatistics(Result):
 
 def period_statistics(periods_s: ArrayLike) -> PeriodStatistics:
     """Mean, standard deviation, skewness and excess kurtosis of the periods (s)."""
-    p = as_periods(periods_s, min_count=MIN_PERIODS)
+    p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
     sd = float(p.std(ddof=1))
     if sd > 0:
         skew = float(stats.skew(p, bias=False))
@@ -132,7 +132,7 @@ def period_histogram(periods_s: ArrayLike, bins: int | None = None) -> PeriodHis
     bins : int, optional
         Number of bins; default Freedman–Diaconis, kept within 10..200.
     """
-    p = as_periods(periods_s, min_count=MIN_PERIODS)
+    p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
     mu, sd = float(p.mean()), float(p.std(ddof=1))
     if bins is None:
         edges = np.histogram_bin_edges(p, bins="fd")
@@ -206,7 +206,7 @@ def tail_excess(
     thresholds_sigma : tuple of float
         Distances from the mean, in fitted standard deviations.
     """
-    p = as_periods(periods_s, min_count=MIN_PERIODS)
+    p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
     mu, sd = float(p.mean()), float(p.std(ddof=1))
     z = np.abs(p - mu) / sd if sd > 0 else np.zeros_like(p)
     tails = []
@@ -259,7 +259,7 @@ class Autocorrelation(Result):
 
 def autocorrelation(periods_s: ArrayLike, max_lag: int | None = None) -> Autocorrelation:
     """Autocorrelation of the periods up to ``max_lag`` (default ``min(50, n // 4)``)."""
-    p = as_periods(periods_s, min_count=MIN_PERIODS)
+    p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
     n = p.size
     lag = min(50, n // 4) if max_lag is None else int(max_lag)
     require(1 <= lag < n, f"max_lag must be in 1..{n - 1}; got {max_lag}")

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from ..errors import HorolabError
 from ..validate import count
 from ._results import Result
-from ._validate import as_periods, positive
+from ._validate import optional, period_series, positive
 from .accuracy import (
     AccumulatedError,
     Accuracy,
@@ -309,10 +309,10 @@ def analyze_periods(
     source : mapping, optional
         Where the data came from, copied into the report.
     """
-    p = as_periods(periods_s, min_count=1)
+    p = period_series("periods_s", periods_s, min_count=1)
     if p.size < MIN_PERIODS:
         raise HorolabError(f"analysis needs at least {MIN_PERIODS} periods; got {p.size}")
-    t_ref = positive(reference_period_s, "reference_period_s")
+    t_ref = optional(positive, "reference_period_s", reference_period_s)
     t_ref = float(p.mean()) if t_ref is None else t_ref
     _check_options(
         box_k_min, box_k_max, box_cover, length_method, dfa_scales, rs_scales, higuchi_k_max, bins

@@ -37,7 +37,7 @@ from scipy import special
 
 from ..errors import HorolabError, require
 from ._results import Result
-from ._validate import as_periods, as_series, need, positive
+from ._validate import finite_series, need, optional, period_series, positive
 
 #: Fewest phase points per tau needed to identify the noise type (Riley).
 NOISE_ID_MIN_POINTS = 30
@@ -108,7 +108,7 @@ def identify_noise(phase_s: ArrayLike, af: int = 1, dmax: int = 2) -> NoiseId:
     dmax : int
         Most differences to take (2 for the Allan family).
     """
-    x = as_series(phase_s, "phase_s", min_count=1)[:: int(af)]
+    x = finite_series("phase_s", phase_s, min_count=1)[:: int(af)]
     need(x.size, NOISE_ID_MIN_POINTS, f"noise identification at averaging factor {af}", "points")
     x = _detrend(x, 2)
     d = 0
@@ -303,12 +303,12 @@ def stability(
     -------
     Stability
     """
-    x = as_series(phase_s, "phase_s", min_count=MIN_PERIODS + 1)
+    x = finite_series("phase_s", phase_s, min_count=MIN_PERIODS + 1)
     require(
         bool(np.any(np.diff(x, 2) != 0)),
         "stability: the phase has no fluctuation (periods all equal); every deviation is 0",
     )
-    tau0 = positive(tau0_s, "tau0_s")
+    tau0 = optional(positive, "tau0_s", tau0_s)
     assert tau0 is not None
     require(0 < confidence < 1, f"confidence must lie in (0, 1); got {confidence}")
     n = x.size
@@ -392,9 +392,9 @@ def clock_stability(
     af, confidence
         As for :func:`stability`.
     """
-    p = as_periods(periods_s, min_count=MIN_PERIODS)
-    t_ref = positive(reference_period_s, "reference_period_s")
+    p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
+    t_ref = optional(positive, "reference_period_s", reference_period_s)
     t_ref = float(p.mean()) if t_ref is None else t_ref
     phase = np.concatenate([[0.0], np.cumsum(p - t_ref)])
-    tau0 = float(p.mean()) if tau0_s is None else positive(tau0_s, "tau0_s")
+    tau0 = float(p.mean()) if tau0_s is None else positive("tau0_s", tau0_s)
     return stability(phase, tau0, af=af, confidence=confidence)  # type: ignore[arg-type]

@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import require
 from ._results import Result, internal
-from ._validate import as_periods, as_series, positive
+from ._validate import finite_series, optional, period_series, positive
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,14 +57,14 @@ def total_error(
         keeps gaps where outlying periods were removed). Default: contiguous periods
         from ``t = 0``.
     """
-    p = as_periods(periods_s, min_count=1)
-    t_ref = positive(reference_period_s, "reference_period_s")
+    p = period_series("periods_s", periods_s, min_count=1)
+    t_ref = optional(positive, "reference_period_s", reference_period_s)
     t_ref = float(p.mean()) if t_ref is None else t_ref
     err = np.concatenate([[0.0], np.cumsum(p - t_ref)])
     if start_s is None:
         time = np.concatenate([[0.0], np.cumsum(p)])
     else:
-        s = as_series(start_s, "start_s", min_count=1)
+        s = finite_series("start_s", start_s, min_count=1)
         require(s.size == p.size, f"start_s has {s.size} values for {p.size} periods")
         time = np.concatenate([[s[0]], s + p])
     return TotalError(

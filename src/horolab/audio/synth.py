@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import HorolabError
 from ..seeds import seed_sequence
-from ..validate import size_within
+from ..validate import in_range, size_within
 
 #: Longest recording rendered, s (four hours: 318 MB a channel-hour at 44.1 kHz, 16 bit).
 MAX_DURATION_S = 4 * 3600.0
@@ -39,15 +39,6 @@ MAX_EVENTS = 1_000_000
 #: Frames rendered per block (fixed: the noise of block ``b`` is drawn from its own
 #: seed, so the samples do not depend on how a caller groups blocks).
 RENDER_BLOCK = 65536
-
-
-def _finite(name: str, value: float, lo: float | None = None, lo_open: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise HorolabError(f"{name} = {value!r} must be a number")
-    if not math.isfinite(value):
-        raise HorolabError(f"{name} = {value} must be finite")
-    if lo is not None and (value <= lo if lo_open else value < lo):
-        raise HorolabError(f"{name} = {value} must be {'>' if lo_open else '>='} {lo}")
 
 
 def _check_duration(duration_s: float) -> None:
@@ -77,11 +68,11 @@ class TickSound:
     length_s: float | None = None
 
     def __post_init__(self) -> None:
-        _finite("tick frequency (Hz)", self.frequency_hz, 0.0, lo_open=True)
-        _finite("tick decay (s)", self.decay_s, 0.0, lo_open=True)
-        _finite("tick attack (s)", self.attack_s, 0.0)
+        in_range("tick frequency (Hz)", self.frequency_hz, 0.0, lo_open=True)
+        in_range("tick decay (s)", self.decay_s, 0.0, lo_open=True)
+        in_range("tick attack (s)", self.attack_s, 0.0)
         if self.length_s is not None:
-            _finite("tick length (s)", self.length_s, 0.0, lo_open=True)
+            in_range("tick length (s)", self.length_s, 0.0, lo_open=True)
 
     @property
     def duration_s(self) -> float:
@@ -140,20 +131,22 @@ class BeatSounds:
     drop: TickSound = field(default_factory=lambda: TickSound(4200.0, 0.0006))
 
     def __post_init__(self) -> None:
-        _finite("lift angle (deg)", self.lift_angle_deg, 0.0, lo_open=True)
+        in_range("lift angle (deg)", self.lift_angle_deg, 0.0, lo_open=True)
         if self.lift_angle_deg > 120:
             raise HorolabError(f"lift angle = {self.lift_angle_deg} deg must be in (0, 120]")
-        _finite("balance amplitude (deg)", self.amplitude_deg, 0.5 * self.lift_angle_deg, True)
+        in_range(
+            "balance amplitude (deg)", self.amplitude_deg, 0.5 * self.lift_angle_deg, lo_open=True
+        )
         if self.amplitude_deg > 360:
             raise HorolabError(f"balance amplitude = {self.amplitude_deg} deg must be <= 360")
-        _finite("balance period (s)", self.period_s, 0.0, lo_open=True)
-        _finite("impulse fraction", self.impulse_fraction, 0.0)
+        in_range("balance period (s)", self.period_s, 0.0, lo_open=True)
+        in_range("impulse fraction", self.impulse_fraction, 0.0)
         if self.impulse_fraction >= 1:
             raise HorolabError(f"impulse fraction = {self.impulse_fraction} must be < 1")
         if len(self.heights) != 3:
             raise HorolabError("heights must be three numbers (unlock, impulse, drop)")
         for h in self.heights:
-            _finite("sound height", h, 0.0)
+            in_range("sound height", h, 0.0)
         if max(self.heights) <= 0:
             raise HorolabError("at least one of the three sounds must have a height > 0")
 
@@ -247,21 +240,21 @@ class SynthSettings:
                 f"sample rate = {self.sample_rate_hz} Hz must be between 1000 and 768000"
             )
         if self.snr_db is not None:
-            _finite("SNR (dB)", self.snr_db)
-        _finite("amplitude", self.amplitude, 0.0, lo_open=True)
-        _finite("right/left amplitude ratio", self.right_left_ratio, 0.0, lo_open=True)
-        _finite("amplitude jitter", self.amplitude_jitter, 0.0)
-        _finite("drop probability", self.drop_probability, 0.0)
+            in_range("SNR (dB)", self.snr_db)
+        in_range("amplitude", self.amplitude, 0.0, lo_open=True)
+        in_range("right/left amplitude ratio", self.right_left_ratio, 0.0, lo_open=True)
+        in_range("amplitude jitter", self.amplitude_jitter, 0.0)
+        in_range("drop probability", self.drop_probability, 0.0)
         if self.drop_probability > 1:
             raise HorolabError(f"drop probability = {self.drop_probability} must be <= 1")
-        _finite("knock rate (1/s)", self.knock_rate_hz, 0.0)
+        in_range("knock rate (1/s)", self.knock_rate_hz, 0.0)
         lo, hi = self.knock_amplitude
-        _finite("knock amplitude", lo, 0.0)
-        _finite("knock amplitude", hi, lo)
-        _finite("knock decay (s)", self.knock_decay_s, 0.0, lo_open=True)
-        _finite("burst rate (1/s)", self.burst_rate_hz, 0.0)
-        _finite("burst duration (s)", self.burst_duration_s, 0.0, lo_open=True)
-        _finite("burst amplitude", self.burst_amplitude, 0.0)
+        in_range("knock amplitude", lo, 0.0)
+        in_range("knock amplitude", hi, lo)
+        in_range("knock decay (s)", self.knock_decay_s, 0.0, lo_open=True)
+        in_range("burst rate (1/s)", self.burst_rate_hz, 0.0)
+        in_range("burst duration (s)", self.burst_duration_s, 0.0, lo_open=True)
+        in_range("burst amplitude", self.burst_amplitude, 0.0)
         for t in (self.tick, self.left_tick, self.beat_sounds):
             if t is not None and t.frequency_hz >= 0.5 * self.sample_rate_hz:
                 raise HorolabError(
@@ -328,14 +321,14 @@ def regular_ticks(
     first_tick_s : time of the first (left) tick before jitter, s.
     seed : for the jitter.
     """
-    _finite("period (s)", period_s, 0.0, lo_open=True)
-    _finite("duration (s)", duration_s, 0.0, lo_open=True)
-    _finite("rate (s/day)", rate_s_per_day)
+    in_range("period (s)", period_s, 0.0, lo_open=True)
+    in_range("duration (s)", duration_s, 0.0, lo_open=True)
+    in_range("rate (s/day)", rate_s_per_day)
     if rate_s_per_day <= -86400:
         raise HorolabError(f"rate = {rate_s_per_day} s/day must be > -86400")
-    _finite("beat error (ms)", beat_error_ms)
-    _finite("jitter (s)", jitter_s, 0.0)
-    _finite("first tick (s)", first_tick_s, 0.0)
+    in_range("beat error (ms)", beat_error_ms)
+    in_range("jitter (s)", jitter_s, 0.0)
+    in_range("first tick (s)", first_tick_s, 0.0)
     _check_duration(duration_s)
     period = period_s * 86400.0 / (86400.0 + rate_s_per_day)
     size_within(
@@ -438,7 +431,7 @@ def plan(
     t, s = t[order], s[order].astype(np.int64)
     if duration_s is None:
         duration_s = (float(t[-1]) if t.size else 0.0) + 0.5
-    _finite("duration (s)", duration_s, 0.0, lo_open=True)
+    in_range("duration (s)", duration_s, 0.0, lo_open=True)
     _check_duration(duration_s)
     keep = (t >= 0) & (t < duration_s)
     size_within(f"{int(keep.sum())} ticks", float(keep.sum()), MAX_TICKS, "ticks")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HorolabError
-from ..io import check_writable
+from ..io import atomic_path, check_writable
 
 _EXTENSIONS = {".wav": "WAV", ".flac": "FLAC", ".aif": "AIFF", ".aiff": "AIFF", ".ogg": "OGG"}
 
@@ -63,12 +62,10 @@ def write_wav(
     fmt = audio_format(p, subtype)
     blocks = [samples] if isinstance(samples, np.ndarray) else samples
     integer = subtype.startswith("PCM") or subtype in ("ULAW", "ALAW")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-    os.close(fd)
     frames = clipped = 0
-    try:
+    with atomic_path(p) as tmp:
         with sf.SoundFile(
-            tmp, "w", samplerate=int(sample_rate_hz), channels=1, subtype=subtype, format=fmt
+            str(tmp), "w", samplerate=int(sample_rate_hz), channels=1, subtype=subtype, format=fmt
         ) as fh:
             for block in blocks:
                 x = np.asarray(block, dtype=np.float64)
@@ -79,9 +76,4 @@ def write_wav(
                         x = np.clip(x, -1.0, 1.0)
                 fh.write(x)
                 frames += x.size
-        os.replace(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return WrittenAudio(p, frames, int(sample_rate_hz), subtype, clipped)

@@ -7,16 +7,6 @@ import shlex
 import sys
 
 from ..presets import preset_names
-from ..validate import integer
-
-#: Largest seed a command accepts: seeds are recorded in int64 columns (a fresh seed
-#: is 63 random bits, :func:`horolab.seeds.seed_sequence`).
-MAX_SEED = 2**63 - 1
-
-
-def check_seed(seed: int | None, option: str = "--seed") -> int | None:
-    """A ``--seed``: None (fresh) or an integer in [0, 2**63)."""
-    return None if seed is None else integer(option, seed, 0, MAX_SEED)
 
 
 def check_plot_path(path: str, force: bool, option: str = "--plot") -> None:

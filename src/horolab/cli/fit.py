@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 
 from ..errors import HorolabError
-from .common import add_clock_options, check_seed, command_line, config_from_args
+from ..seeds import check_seed
+from .common import add_clock_options, command_line, config_from_args
 
 #: Suffixes read as recordings (through ``listen``'s robust method); anything else is a table.
 AUDIO_SUFFIXES = (".wav", ".flac", ".ogg", ".oga", ".aif", ".aiff", ".au", ".w64", ".caf", ".mp3")
@@ -78,7 +79,7 @@ def _check_args(args: argparse.Namespace) -> None:
     from ..sweep.executors import available_cores
     from ..validate import count, in_range
 
-    check_seed(args.seed)
+    check_seed("--seed", args.seed)
     count("--twins", args.twins, 2, 100_000)
     count("--steps", args.steps, 2, 1_000_000)
     count("--walkers", args.walkers, 2, 10_000)

@@ -68,8 +68,8 @@ def run(args: argparse.Namespace) -> int:
     from ..gas.params import MAX_WALL_HITS, GasParams, has_steady_state
     from ..gas.run import seed_from, simulate_gas
     from ..io import check_output, to_json, write_table
+    from ..seeds import check_seed
     from ..validate import count
-    from .common import check_seed
 
     notice()  # a line while a kernel compiles (a first run), on a terminal
 
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         steps=args.steps,
         initial_kT=args.initial_kT,
     )
-    seed = seed_from(check_seed(args.seed))
+    seed = seed_from(check_seed("--seed", args.seed))
     count("--bootstrap", args.bootstrap, 0, MAX_BOOTSTRAP)
     if args.min_wall_hits is not None:
         count("--min-wall-hits", args.min_wall_hits, 0, MAX_WALL_HITS)

@@ -9,7 +9,7 @@ from pathlib import Path
 from ..errors import HorolabError
 from ..figures import FIGURE_NAMES
 from ..io import check_output_dir
-from .common import check_seed
+from ..seeds import check_seed
 
 #: Seeds per figure of a paper-grade run. At paper grade one seed's Fig. 5 slope
 #: scatters by 0.01 (Q = 1000) to 0.04 (Q = 4000) from seed to seed; with 8 seeds the
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
     notice()  # a line while a kernel compiles (a first run), on a terminal
 
-    check_seed(args.seed)
+    check_seed("--seed", args.seed)
     check_output_dir(args.out, "--out")
     if args.workers is not None:
         import numba

@@ -7,8 +7,9 @@ import math
 import sys
 
 from ..io import check_output, to_json, write_table
+from ..seeds import check_seed
 from ..validate import count
-from .common import add_clock_options, check_seed, command_line, config_from_args
+from .common import add_clock_options, command_line, config_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     clock = clock_from_config(cfg)
     periods = count("--periods", args.periods, 2)
     check_run_size(clock, periods, "--periods")
-    check_seed(args.seed)
+    check_seed("--seed", args.seed)
     for option, path in (("--out", args.out), ("--ticks-out", args.ticks_out)):
         if path:
             check_output(path, args.force, option, sidecar=True)

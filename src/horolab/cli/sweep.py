@@ -8,8 +8,9 @@ import sys
 
 from ..errors import HorolabError
 from ..io import to_json
+from ..seeds import check_seed
 from ..validate import count
-from .common import add_clock_options, check_seed, command_line, config_from_args
+from .common import add_clock_options, command_line, config_from_args
 
 #: Summary fields the command prints per run.
 SHOWN = ("mean_period_s", "std_period_s", "accuracy_N", "entropy_per_period_J_per_K")
@@ -85,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
     count("--repeats", args.repeats, 1)
     if args.batch is not None:
         count("--batch", args.batch, 1)
-    check_seed(args.seed)
+    check_seed("--seed", args.seed)
     executor = None
     if not args.scheduler:
         runs, steps = _size(cfg, args)

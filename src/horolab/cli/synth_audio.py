@@ -193,14 +193,15 @@ def run(args: argparse.Namespace) -> int:
     )
     from ..audio.synth import seed_sequence as make_seed
     from ..audio.wav import audio_format, write_wav
+    from ..seeds import check_seed
     from ..validate import number, positive
-    from .common import check_seed, command_line
+    from .common import command_line
 
     audio_format(args.out, args.subtype)
     check_output(args.out, args.force, "OUT", sidecar=True)
     if args.truth_out:
         check_output(args.truth_out, args.force, "--truth-out")
-    check_seed(args.seed)
+    check_seed("--seed", args.seed)
     if args.time_offset is not None:
         number("--time-offset", args.time_offset)
     if args.duration is not None:

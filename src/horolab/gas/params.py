@@ -47,7 +47,7 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 from ..errors import HorolabError
-from ..validate import size_within
+from ..validate import choice, in_range, integer, non_negative, positive, size_within
 
 #: Default number of steps: about 3*10^4 particle-particle collisions with the
 #: paper's parameters (N = 10, d = 0.01, eps = 0.999, dt = 0.01, kick sd 0.01).
@@ -110,8 +110,8 @@ class GasParams:
     initial_kT: float = 0.0
 
     def __post_init__(self) -> None:
-        _check_int("n_particles", self.n_particles, 1)
-        _check_int("steps", self.steps, 1)
+        integer("n_particles", self.n_particles, 1, whole_floats=False)
+        integer("steps", self.steps, 1, whole_floats=False)
         if self.n_particles > MAX_PARTICLES:
             raise HorolabError(f"n_particles = {self.n_particles}: must be <= {MAX_PARTICLES}")
         size_within(
@@ -122,22 +122,12 @@ class GasParams:
             "the limit is about 3 minutes at the measured 6e6 steps/s",
         )
         for name in ("diameter", "length", "dt"):
-            value = getattr(self, name)
-            _check_real(name, value)
-            if not value > 0:
-                raise HorolabError(f"{name} = {value!r}: must be > 0")
+            positive(name, getattr(self, name))
         for name in ("restitution", "wall_restitution"):
-            value = getattr(self, name)
-            _check_real(name, value)
-            if not 0 < value <= 1:
-                raise HorolabError(f"{name} = {value!r}: must be in (0, 1]")
+            in_range(name, getattr(self, name), 0.0, 1.0, lo_open=True)
         for name in ("kick_sd", "initial_kT"):
-            value = getattr(self, name)
-            _check_real(name, value)
-            if not value >= 0:
-                raise HorolabError(f"{name} = {value!r}: must be >= 0")
-        if self.kick not in KICKS:
-            raise HorolabError(f"kick = {self.kick!r}: must be one of {', '.join(KICKS)}")
+            non_negative(name, getattr(self, name))
+        choice("kick", self.kick, KICKS)
         if not self.n_particles * self.diameter < self.length:
             raise HorolabError(
                 f"{self.n_particles} particles of diameter {self.diameter} do not fit "
@@ -156,20 +146,6 @@ class GasParams:
     def to_dict(self) -> dict[str, Any]:
         """All fields, for JSON sidecars."""
         return asdict(self)
-
-
-def _check_int(name: str, value: Any, minimum: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise HorolabError(f"{name} = {value!r}: must be an integer >= {minimum}")
-    if value < minimum:
-        raise HorolabError(f"{name} = {value}: must be an integer >= {minimum}")
-
-
-def _check_real(name: str, value: Any) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise HorolabError(f"{name} = {value!r}: must be a number")
-    if not math.isfinite(value):
-        raise HorolabError(f"{name} = {value!r}: must be finite")
 
 
 def loss_coefficient(params: GasParams) -> float:

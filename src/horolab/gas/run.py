@@ -41,6 +41,7 @@ import numpy as np
 
 from ..errors import HorolabError
 from ..progress import progress_bar
+from ..seeds import check_seed, fresh_seed
 from . import kernel as K
 from .params import (
     MAX_WALL_HITS,
@@ -60,12 +61,9 @@ def max_sweeps_for(params: GasParams) -> int:
 
 
 def seed_from(seed: int | None) -> int:
-    """Validate a seed, or draw a fresh one (recorded in the result) for ``None``."""
-    if seed is None:
-        return int(np.random.SeedSequence().entropy)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise HorolabError(f"seed = {seed!r}: must be an integer >= 0")
-    return int(seed)
+    """Validate a seed, or draw a fresh 63-bit one (recorded in the result) for ``None``."""
+    given = check_seed("seed", seed)
+    return fresh_seed() if given is None else given
 
 
 def initial_state(params: GasParams, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 from ..errors import HorolabError
-from ._validate import choice, in_range, non_negative, positive
+from ._validate import choice, in_range, integer, positive
 from .escapements import Escapement, GrasshopperEscapement
 from .noise import Noise, NoNoise
 from .pendulum import Pendulum
@@ -52,8 +52,7 @@ class Integration:
         positive("integration.dt_s", self.dt_s)
         if self.dt_s > 0.1:
             raise HorolabError(f"integration.dt_s = {self.dt_s!r} s is too large (must be ≤ 0.1 s)")
-        _integer("integration.transient_periods", self.transient_periods)
-        non_negative("integration.transient_periods", self.transient_periods)
+        integer("integration.transient_periods", self.transient_periods, 0, whole_floats=False)
         choice("integration.start", self.start, START_RULES)
         positive("integration.initial_amplitude_rad", self.initial_amplitude_rad)
         if self.initial_amplitude_rad >= math.pi:
@@ -146,8 +145,3 @@ def steady_amplitude_rad(pendulum: Pendulum, escapement: Escapement) -> float | 
     if balance(hi) > 0:
         return None  # the pendulum would go over the top
     return float(brentq(balance, lo, hi, xtol=1e-14, rtol=1e-13))
-
-
-def _integer(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise HorolabError(f"{name} = {value!r} must be an integer")

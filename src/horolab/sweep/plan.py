@@ -19,7 +19,6 @@ import hashlib
 import itertools
 import json
 import math
-import secrets
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,12 +28,10 @@ import numpy as np
 from .._version import __version__
 from ..config import apply_set, clock_from_config, clock_to_config
 from ..errors import HorolabError
+from ..seeds import check_seed, fresh_seed
 from ..simulate import MAX_STEPS, check_run_size, expected_steps
 from ..validate import size_within
 from .grid import GridAxis, as_axes, grid_error, validate_axis
-
-#: Seeds are integers in [0, 2**63) so that they fit a Parquet int64 column.
-SEED_LIMIT = 2**63
 
 
 @dataclass(frozen=True)
@@ -143,21 +140,6 @@ class Plan:
         }
 
 
-def check_seed(seed: Any) -> int | None:
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise HorolabError(f"seed = {seed!r} must be an integer in [0, 2**63)")
-    if not 0 <= int(seed) < SEED_LIMIT:
-        raise HorolabError(f"seed = {seed!r} must be an integer in [0, 2**63)")
-    return int(seed)
-
-
-def fresh_seed() -> int:
-    """A random seed in [0, 2**63), from the operating system's entropy."""
-    return secrets.randbits(63)
-
-
 def _lookup(config: dict[str, Any], key: str) -> Any:
     section, name = key.split(".", 1)
     return config.get(section, {}).get(name, _MISSING)
@@ -205,7 +187,7 @@ def make_plan(
         raise HorolabError(f"periods = {periods!r} must be an integer >= 2")
     if isinstance(repeats, bool) or not isinstance(repeats, (int, np.integer)) or repeats < 1:
         raise HorolabError(f"repeats = {repeats!r} must be an integer >= 1")
-    given = check_seed(seed)
+    given = check_seed("seed", seed)
     root = fresh_seed() if given is None else given
     clock_from_config(base_config)
     base = copy.deepcopy(base_config)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -32,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import HorolabError
-from ..io import check_output, sidecar_path, to_json, write_json
+from ..io import atomic_path, check_output, sidecar_path, to_json, write_json
 from .plan import Plan
 
 JOURNAL_FORMAT = "horolab-sweep-journal"
@@ -172,12 +171,6 @@ class Journal:
             self.path.unlink()
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
 def _fsync_dir(folder: Path) -> None:
     try:
         fd = os.open(folder, os.O_RDONLY)
@@ -264,17 +257,7 @@ def write_results(path: Path, table: Any, metadata: Mapping[str, Any], force: bo
     import pyarrow.parquet as pq
 
     check_outputs(path, force)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; use the usual mode
-        pq.write_table(table, tmp)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp:
+        pq.write_table(table, str(tmp))
     write_json(sidecar_path(path), metadata, force=True)
     _fsync_dir(path.parent)
