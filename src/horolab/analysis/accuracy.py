@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import require
-from ._results import Result
+from ..results import Result
 from ._validate import optional, period_series, positive
 
 SECONDS_PER_DAY = 86400.0

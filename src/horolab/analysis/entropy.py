@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import HorolabError
-from ._results import Result
+from ..results import Result
 from ._validate import finite_series
 
 

@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import HorolabError, require
-from ._results import Result, internal
+from ..results import Result, internal
 from ._validate import finite_series, log_spaced_ints
 
 Cover = Literal["segments", "points"]

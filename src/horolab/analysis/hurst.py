@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 from scipy.special import gammaln
 
 from ..errors import require
-from ._results import Result
+from ..results import Result
 from ._validate import finite_series, log_spaced_ints, need
 
 #: Fewest samples DFA accepts (windows of 10 up to n/4).

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from scipy import stats
 
 from ..errors import require
-from ._results import Result
+from ..results import Result
 from ._validate import period_series
 
 #: Fewest periods for moments (skewness and kurtosis need a few more than 2).

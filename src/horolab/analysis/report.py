@@ -15,8 +15,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import HorolabError
+from ..results import Result
 from ..validate import count
-from ._results import Result
 from ._validate import optional, period_series, positive
 from .accuracy import (
     AccumulatedError,

@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike
 from scipy import special
 
 from ..errors import HorolabError, require
-from ._results import Result
+from ..results import Result
 from ._validate import finite_series, need, optional, period_series, positive
 
 #: Fewest phase points per tau needed to identify the noise type (Riley).

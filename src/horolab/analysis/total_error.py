@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import require
-from ._results import Result, internal
+from ..results import Result, internal
 from ._validate import finite_series, optional, period_series, positive
 
 

@@ -21,11 +21,11 @@ and which right cannot be told from the sound alone.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
+from ..results import Result
 from .dsp import robust_sigma
 
 SECONDS_PER_DAY = 86400.0
@@ -210,7 +210,7 @@ def side_offsets(beats: BeatTable) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class BeatSummary:
+class BeatSummary(Result):
     """What a timegrapher shows, and a physicist's error bars.
 
     Attributes
@@ -262,9 +262,6 @@ class BeatSummary:
     periods: int
     periods_rejected: int
     duration_s: float
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 def _std(x: np.ndarray) -> float:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import HorolabError
+from ..results import Result
 from .beats import (
     BeatSummary,
     BeatTable,
@@ -40,7 +41,7 @@ METHODS = ("robust", "paper")
 
 
 @dataclass(frozen=True)
-class ListenResult:
+class ListenResult(Result):
     """A measured clock.
 
     Attributes

@@ -12,17 +12,18 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import HorolabError
+from ..results import Result
 
 
 @dataclass(frozen=True)
-class AudioInfo:
+class AudioInfo(Result):
     """What a recording holds.
 
     Attributes
@@ -47,9 +48,8 @@ class AudioInfo:
         return self.frames / self.sample_rate_hz
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["duration_s"] = self.duration_s
-        return d
+        """The fields and ``duration_s``, for JSON."""
+        return {**super().to_dict(), "duration_s": self.duration_s}
 
 
 @dataclass(frozen=True)

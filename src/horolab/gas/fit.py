@@ -79,6 +79,7 @@ import numpy as np
 from scipy import special, stats
 
 from ..errors import HorolabError
+from ..results import Result, internal
 
 #: Candidates for the impact speeds at a wall, in the order they are reported.
 WALL_CANDIDATES = ("gaussian", "flux_maxwellian", "half_gaussian")
@@ -332,7 +333,7 @@ def integrated_time(samples: Any, c: float = 10.0) -> float:
 
 
 @dataclass(frozen=True)
-class GoodnessOfFit:
+class GoodnessOfFit(Result):
     """One candidate fitted to the samples, and how well it fits.
 
     Attributes
@@ -359,7 +360,7 @@ class GoodnessOfFit:
     """
 
     name: str
-    distribution: Any
+    distribution: Any = internal()
     n: int
     log_likelihood: float
     aic: float
@@ -373,13 +374,12 @@ class GoodnessOfFit:
     chi2_bins: int
 
     def to_dict(self) -> dict[str, Any]:
-        d = {k: v for k, v in self.__dict__.items() if k != "distribution"}
-        d["params"] = self.distribution.to_dict()
-        return d
+        """The statistics, and the fitted distribution's parameters as ``params``."""
+        return {**super().to_dict(), "params": self.distribution.to_dict()}
 
 
 @dataclass(frozen=True, eq=False)
-class FitReport:
+class FitReport(Result):
     """All candidates fitted to one set of samples.
 
     Attributes
@@ -415,16 +415,6 @@ class FitReport:
         if name not in self.fits:
             raise HorolabError(f"candidate {name!r}: must be one of {', '.join(self.fits)}")
         return self.fits[name].distribution
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "n": self.n,
-            "integrated_time": self.integrated_time,
-            "n_eff": self.n_eff,
-            "n_boot": self.n_boot,
-            "best_fit": self.best_fit,
-            "fits": {k: v.to_dict() for k, v in self.fits.items()},
-        }
 
 
 def _chi2(u: np.ndarray, dist, n_params: int) -> tuple[float, int, float, int]:

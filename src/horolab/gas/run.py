@@ -41,6 +41,7 @@ import numpy as np
 
 from ..errors import HorolabError
 from ..progress import progress_bar
+from ..results import Result
 from ..seeds import check_seed, fresh_seed
 from . import kernel as K
 from .params import (
@@ -100,7 +101,7 @@ def kick_block(params: GasParams, rng: np.random.Generator, n_steps: int) -> np.
 
 
 @dataclass(frozen=True)
-class ContactDiagnostics:
+class ContactDiagnostics(Result):
     """How the time grid met the contact rule (see :mod:`horolab.gas.kernel`).
 
     Attributes
@@ -136,12 +137,9 @@ class ContactDiagnostics:
     min_pair_clearance: float
     min_wall_clearance: float
 
-    def to_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
-
 
 @dataclass(frozen=True, eq=False)
-class GasResult:
+class GasResult(Result):
     """One run of the gas. Dimensionless units (``m = 1``; see :mod:`horolab.gas.params`).
 
     Attributes

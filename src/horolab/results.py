@@ -1,4 +1,5 @@
-"""The base of every analysis result: a frozen dataclass that turns itself into JSON-ready data."""
+"""The base of every result (analysis, audio, gas): a frozen dataclass that turns itself
+into JSON-ready data with named fields (units in the names), never a bare tuple."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ def internal(**kwargs: Any) -> Any:
 
 
 def _plain(value: Any) -> Any:
-    if isinstance(value, Result):
+    if isinstance(value, Result) or (dataclasses.is_dataclass(value) and hasattr(value, "to_dict")):
         return value.to_dict()
     if isinstance(value, np.ndarray):
         return value.tolist()
@@ -31,10 +32,17 @@ class Result:
     """Mixin for result dataclasses: ``to_dict()`` gives nested plain Python data.
 
     Fields declared with :func:`internal` (large arrays kept for plotting or for
-    methods) are left out.
+    methods) are left out; nested results, arrays and numpy scalars become plain
+    dicts, lists and numbers.
     """
 
     def to_dict(self) -> dict[str, Any]:
+        """The fields (but the internal ones) as plain Python data, for JSON.
+
+        Returns
+        -------
+        dict
+        """
         out: dict[str, Any] = {}
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
             if f.metadata.get("internal"):
