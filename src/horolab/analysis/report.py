@@ -99,6 +99,8 @@ class SummaryCheck(Result):
 class AnalysisReport(Result):
     """All statistics of one period series (see :func:`analyze_periods`).
 
+    Every section is a field named as in :data:`SECTIONS`, the one table that says how
+    each is computed, what it adds to the ``--json`` headline and how it is printed.
     Sections that could not be computed are ``None`` and listed in ``skipped`` with the
     reason (usually how much data they need).
     """
@@ -132,67 +134,20 @@ class AnalysisReport(Result):
 
     def to_dict(self) -> dict[str, Any]:
         """The ``--json`` object: headline numbers first, then every section in full."""
-
-        def get(obj: Any, attr: str) -> Any:
-            return None if obj is None else getattr(obj, attr)
-
-        s = self.statistics
         out: dict[str, Any] = {
             "periods": self.n_periods,
-            "mean_period_s": s.mean_period_s,
-            "std_period_s": s.std_period_s,
-            "skewness": s.skewness,
-            "excess_kurtosis": s.excess_kurtosis,
-            "accuracy_N": get(self.accuracy, "accuracy_N"),
-            "accuracy_N_stderr": get(self.accuracy, "accuracy_N_stderr"),
             "reference_period_s": self.reference_period_s,
-            "rate_s_per_day": get(self.rate, "rate_s_per_day"),
-            "rate_stderr_s_per_day": get(self.rate, "rate_stderr_s_per_day"),
-            "box_dimension": get(self.box_counting, "dimension"),
-            "box_dimension_k_range": (
-                None
-                if self.box_counting is None
-                else [self.box_counting.k_min, self.box_counting.k_max]
-            ),
-            "box_dimension_cover": get(self.box_counting, "cover"),
-            "higuchi_dimension": get(self.higuchi, "dimension"),
-            "hurst_dfa": get(self.hurst_dfa, "hurst"),
-            "hurst_dfa_uncertainty": self.hurst_dfa_uncertainty,
-            "hurst_rs": get(self.hurst_rs, "hurst"),
-            "hurst_rs_uncertainty": self.hurst_rs_uncertainty,
-            "dominant_noise": get(self.stability, "dominant_noise"),
-            "adev": [] if self.stability is None else self.stability.adev.records(),
-            "mdev": [] if self.stability is None else self.stability.mdev.records(),
-            "tdev": [] if self.stability is None else self.stability.tdev.records(),
-            "entropy_per_period_J_per_K": get(self.entropy, "entropy_measured_J_per_K"),
-            "skipped": dict(self.skipped),
-            "source": dict(self.source),
         }
-        for name in (
-            "statistics",
-            "histogram",
-            "tails",
-            "autocorrelation",
-            "accuracy",
-            "accumulated_error",
-            "rate",
-            "total_error",
-            "box_counting",
-            "box_counting_points",
-            "dimension_vs_length",
-            "higuchi",
-            "hurst_dfa",
-            "hurst_rs",
-            "hurst_rs_corrected",
-            "dimension_check",
-            "stability",
-            "adev_accuracy",
-            "entropy",
-            "summary_check",
-        ):
-            obj = getattr(self, name)
-            key = {"hurst_dfa": "hurst_dfa_fit", "hurst_rs": "hurst_rs_fit"}.get(name, name)
-            out[key] = None if obj is None else obj.to_dict()
+        for sec in SECTIONS:
+            obj = getattr(self, sec.name)
+            for key, read in sec.headline.items():
+                out[key] = read(obj) if obj is not None else sec.absent.get(key)
+        out["skipped"] = dict(self.skipped)
+        out["source"] = dict(self.source)
+        for sec in SECTIONS:
+            if sec.full:
+                obj = getattr(self, sec.name)
+                out[sec.json_key or sec.name] = None if obj is None else obj.to_dict()
         return out
 
 
@@ -318,112 +273,33 @@ def analyze_periods(
         box_k_min, box_k_max, box_cover, length_method, dfa_scales, rs_scales, higuchi_k_max, bins
     )
     count("n_surrogates", n_surrogates, 0, MAX_SURROGATES)
-    skipped: dict[str, str] = {}
-
-    def attempt(name: str, fn: Callable[[], T]) -> T | None:
-        try:
-            return fn()
-        except HorolabError as exc:
-            skipped[name] = str(exc)
-            return None
-
-    stats_ = period_statistics(p)
-    te = total_error(p, t_ref, start_s=start_s)
-    acc = attempt("accuracy", lambda: accuracy(p))
-    dfa = attempt("hurst_dfa", lambda: hurst_dfa(p, dfa_scales[0], dfa_scales[1]))
-    rs = attempt("hurst_rs", lambda: hurst_rs(p, rs_scales[0], rs_scales[1]))
-    rs_al = attempt(
-        "hurst_rs_corrected",
-        lambda: hurst_rs(p, rs_scales[0], rs_scales[1], correction="anis-lloyd"),
+    inputs = _Inputs(
+        p=p,
+        t_ref=t_ref,
+        start_s=start_s,
+        table=table,
+        config=config,
+        box_k_min=box_k_min,
+        box_k_max=box_k_max,
+        box_cover=box_cover,
+        lengths=lengths,
+        length_method=length_method,
+        dfa_scales=dfa_scales,
+        rs_scales=rs_scales,
+        higuchi_k_max=higuchi_k_max,
+        bins=bins,
+        tau0_s=tau0_s,
+        n_surrogates=n_surrogates,
+        seed=seed,
     )
-    dfa_unc = rs_unc = None
-    if n_surrogates and n_surrogates >= 2:
-        if dfa is not None:
-            dfa_unc = surrogate_spread(dfa, n_surrogates, seed)
-        if rs is not None:
-            rs_unc = surrogate_spread(rs, n_surrogates, seed + 1)
-    box = attempt(
-        "box_counting",
-        lambda: box_counting(te.time_s, te.error_s, box_k_min, box_k_max, cover=box_cover),
-    )
-    other: Cover = "points" if box_cover == "segments" else "segments"
-    box_other = attempt(
-        "box_counting_points", lambda: box_counting(te.time_s, te.error_s, cover=other)
-    )
-    hig = attempt("higuchi", lambda: higuchi_dimension(te.error_s, k_max=higuchi_k_max))
-    check = None
-    if dfa is not None:
-        expected = 2.0 - dfa.hurst
-        tol = max(3.0 * (dfa_unc if dfa_unc is not None else dfa.stderr), 0.03)
-        hd = None if hig is None else hig.dimension
-        bd = None if box is None else box.dimension
-        check = DimensionCheck(
-            hurst_dfa=dfa.hurst,
-            expected_dimension=expected,
-            box_dimension=bd,
-            higuchi_dimension=hd,
-            box_minus_expected=None if bd is None else bd - expected,
-            higuchi_minus_expected=None if hd is None else hd - expected,
-            tolerance=tol,
-            higuchi_consistent=None if hd is None else bool(abs(hd - expected) <= tol),
-        )
-    stab = attempt("stability", lambda: clock_stability(p, t_ref, tau0_s=tau0_s))
-    adev_acc = None
-    if stab is not None and stab.adev.af.size and stab.adev.af[0] == 1:
-        a0 = float(stab.adev.value[0])
-        from_adev = 1.0 / a0**2 if a0 > 0 else float("inf")
-        adev_acc = AdevAccuracy(
-            tau0_s=stab.tau0_s,
-            adev_tau0=a0,
-            accuracy_from_adev=from_adev,
-            ratio_to_accuracy_N=None if acc is None else from_adev / acc.accuracy_N,
-        )
-    ent = None
-    if table is not None and "energy_dissipated_J" in table:
-        if config is None:
-            skipped["entropy"] = "entropy needs the run's configuration (the table's .json sidecar)"
-        else:
-            ent = attempt(
-                "entropy",
-                lambda: entropy_budget(table, config, None if acc is None else acc.accuracy_N),
-            )
-    else:
-        skipped["entropy"] = "entropy needs a simulated run (energy columns and its sidecar)"
+    sections = _Sections(inputs)
+    for sec in SECTIONS:
+        sections[sec.name]
     report = AnalysisReport(
         n_periods=int(p.size),
         reference_period_s=t_ref,
-        statistics=stats_,
-        histogram=attempt("histogram", lambda: period_histogram(p, bins)),
-        tails=attempt("tails", lambda: tail_excess(p)),
-        autocorrelation=attempt("autocorrelation", lambda: autocorrelation(p)),
-        accuracy=acc,
-        accumulated_error=attempt("accumulated_error", lambda: accumulated_error(p)),
-        rate=attempt("rate", lambda: rate(p, t_ref)),
-        total_error=te,
-        box_counting=box,
-        box_counting_points=box_other,
-        dimension_vs_length=attempt(
-            "dimension_vs_length",
-            lambda: dimension_vs_length(
-                te.time_s,
-                te.error_s,
-                lengths,
-                method=length_method,
-                cover=box_cover,  # type: ignore[arg-type]
-            ),
-        ),
-        higuchi=hig,
-        hurst_dfa=dfa,
-        hurst_dfa_uncertainty=dfa_unc,
-        hurst_rs=rs,
-        hurst_rs_uncertainty=rs_unc,
-        hurst_rs_corrected=rs_al,
-        dimension_check=check,
-        stability=stab,
-        adev_accuracy=adev_acc,
-        entropy=ent,
-        summary_check=None,
-        skipped=skipped,
+        **sections.values,
+        skipped=sections.skipped,
         source=dict(source or {}),
     )
     if summary:
@@ -431,6 +307,52 @@ def analyze_periods(
         if sc is not None:
             object.__setattr__(report, "summary_check", sc)
     return report
+
+
+@dataclass(frozen=True)
+class _Inputs:
+    """The series and the options every section reads."""
+
+    p: np.ndarray
+    t_ref: float
+    start_s: ArrayLike | None
+    table: Mapping[str, np.ndarray] | None
+    config: Mapping[str, Any] | None
+    box_k_min: int | None
+    box_k_max: int | None
+    box_cover: Cover
+    lengths: ArrayLike | None
+    length_method: str
+    dfa_scales: tuple[int | None, int | None]
+    rs_scales: tuple[int | None, int | None]
+    higuchi_k_max: int | None
+    bins: int | None
+    tau0_s: float | None
+    n_surrogates: int
+    seed: int
+
+
+class _Sections:
+    """The sections of one analysis, each computed on first use (a section may read
+    others: ``s["total_error"]``); a section whose data are too few is ``None`` and its
+    reason goes to ``skipped``."""
+
+    def __init__(self, inputs: _Inputs):
+        self.inputs = inputs
+        self.values: dict[str, Any] = {}
+        self.skipped: dict[str, str] = {}
+
+    def __getitem__(self, name: str) -> Any:
+        if name not in self.values:
+            sec = _BY_NAME[name]
+            try:
+                self.values[name] = sec.compute(self.inputs, self)
+            except HorolabError as exc:
+                if not sec.may_skip:
+                    raise
+                self.skipped[name] = str(exc)
+                self.values[name] = None
+        return self.values[name]
 
 
 def _check_options(
@@ -484,141 +406,469 @@ def _fmt(x: Any, spec: str = ".6g", unit: str = "") -> str:
 
 
 def format_report(r: AnalysisReport) -> str:
-    """A readable plain-text summary of a report (what ``horolab analyze`` prints)."""
-    s = r.statistics
+    """A readable plain-text summary of a report (what ``horolab analyze`` prints).
+
+    Parameters
+    ----------
+    r : AnalysisReport
+
+    Returns
+    -------
+    str
+        The lines of each section of :data:`SECTIONS`, under their headings.
+    """
     lines = [f"horolab analyze — {r.n_periods} periods"]
     src = r.source.get("path")
     if src:
         lines[0] += f" from {src} ({r.source.get('input', '')})"
-    lines += [
-        "",
-        "Periods",
+    for sec in SECTIONS:
+        if sec.heading:
+            lines += ["", sec.heading]
+        lines += sec.text(r)
+    if r.skipped:
+        lines += ["", "Skipped"]
+        lines += [f"  {k}: {v}" for k, v in r.skipped.items()]
+    return "\n".join(lines)
+
+
+# --- the sections: how each is computed (from the inputs and the other sections) ---
+
+
+def _hurst_uncertainty(fit: str, seed_offset: int) -> Callable[[_Inputs, _Sections], Any]:
+    def compute(i: _Inputs, s: _Sections) -> float | None:
+        h = s[fit]
+        if h is None or not (i.n_surrogates and i.n_surrogates >= 2):
+            return None
+        return surrogate_spread(h, i.n_surrogates, i.seed + seed_offset)
+
+    return compute
+
+
+def _dimension_check(i: _Inputs, s: _Sections) -> DimensionCheck | None:
+    dfa = s["hurst_dfa"]
+    if dfa is None:
+        return None
+    dfa_unc = s["hurst_dfa_uncertainty"]
+    expected = 2.0 - dfa.hurst
+    tol = max(3.0 * (dfa_unc if dfa_unc is not None else dfa.stderr), 0.03)
+    hd = None if s["higuchi"] is None else s["higuchi"].dimension
+    bd = None if s["box_counting"] is None else s["box_counting"].dimension
+    return DimensionCheck(
+        hurst_dfa=dfa.hurst,
+        expected_dimension=expected,
+        box_dimension=bd,
+        higuchi_dimension=hd,
+        box_minus_expected=None if bd is None else bd - expected,
+        higuchi_minus_expected=None if hd is None else hd - expected,
+        tolerance=tol,
+        higuchi_consistent=None if hd is None else bool(abs(hd - expected) <= tol),
+    )
+
+
+def _adev_accuracy(i: _Inputs, s: _Sections) -> AdevAccuracy | None:
+    stab, acc = s["stability"], s["accuracy"]
+    if stab is None or not (stab.adev.af.size and stab.adev.af[0] == 1):
+        return None
+    a0 = float(stab.adev.value[0])
+    from_adev = 1.0 / a0**2 if a0 > 0 else float("inf")
+    return AdevAccuracy(
+        tau0_s=stab.tau0_s,
+        adev_tau0=a0,
+        accuracy_from_adev=from_adev,
+        ratio_to_accuracy_N=None if acc is None else from_adev / acc.accuracy_N,
+    )
+
+
+def _entropy(i: _Inputs, s: _Sections) -> EntropyBudget | None:
+    if i.table is None or "energy_dissipated_J" not in i.table:
+        raise HorolabError("entropy needs a simulated run (energy columns and its sidecar)")
+    if i.config is None:
+        raise HorolabError("entropy needs the run's configuration (the table's .json sidecar)")
+    acc = s["accuracy"]
+    return entropy_budget(i.table, i.config, None if acc is None else acc.accuracy_N)
+
+
+def _other_cover(i: _Inputs, s: _Sections) -> BoxCounting:
+    other: Cover = "points" if i.box_cover == "segments" else "segments"
+    te = s["total_error"]
+    return box_counting(te.time_s, te.error_s, cover=other)
+
+
+# --- how each is printed ---
+
+
+def _text_statistics(r: AnalysisReport) -> list[str]:
+    s = r.statistics
+    return [
         f"  mean               {_fmt(s.mean_period_s, '.9g', ' s')}  "
         f"(± {_fmt(s.stderr_mean_s, '.2g', ' s')} if independent)",
         f"  std                {_fmt(s.std_period_s, '.6g', ' s')}",
         f"  skewness           {_fmt(s.skewness, '.3f')}",
         f"  excess kurtosis    {_fmt(s.excess_kurtosis, '.3f')}",
     ]
-    if r.tails is not None:
-        for tc in r.tails.tails:
-            lines.append(
-                f"  beyond {tc.threshold_sigma:g} sigma     {tc.observed} observed, "
-                f"{tc.expected:.1f} Gaussian (x{tc.ratio:.2f}, p = {tc.p_value:.2g})"
-            )
-        lines.append(
-            f"  kurtosis test      z = {_fmt(r.tails.kurtosis_z, '.2f')}, "
-            f"p = {_fmt(r.tails.kurtosis_p_value, '.2g')} (heavier tails than Gaussian)"
-        )
-    if r.autocorrelation is not None:
-        a = r.autocorrelation
-        lines.append(
-            f"  lag-1 correlation  {a.lag1:.3f} (independent: |r| < {a.white_noise_band:.3f})"
-        )
-    lines += ["", "Accuracy"]
-    if r.accuracy is not None:
-        lines.append(
-            f"  N = (T/sigma)^2    {_fmt(r.accuracy.accuracy_N, '.6g')} "
-            f"± {_fmt(r.accuracy.accuracy_N_stderr, '.2g')}"
-        )
-    if r.adev_accuracy is not None:
-        lines.append(
-            f"  1/ADEV^2(tau0)     {_fmt(r.adev_accuracy.accuracy_from_adev, '.6g')} "
-            f"(ratio to N {_fmt(r.adev_accuracy.ratio_to_accuracy_N, '.3f')})"
-        )
-    if r.accumulated_error is not None:
-        ae = r.accumulated_error
-        lines.append(
-            f"  var(sum of n)      grows as n^{ae.growth_exponent:.3f} "
-            f"(1 if independent); at n = {ae.n_periods[-1]}: {ae.ratio[-1]:.3g} x n sigma^2"
-        )
-    if r.rate is not None:
-        lines.append(
-            f"  rate               {_fmt(r.rate.rate_s_per_day, '.4g')} "
-            f"± {_fmt(r.rate.rate_stderr_s_per_day, '.2g')} s/day "
-            f"against T_R = {r.rate.reference_period_s:.9g} s (+ = gains)"
-        )
-    te = r.total_error
+
+
+def _text_tails(r: AnalysisReport) -> list[str]:
+    if r.tails is None:
+        return []
+    lines = [
+        f"  beyond {tc.threshold_sigma:g} sigma     {tc.observed} observed, "
+        f"{tc.expected:.1f} Gaussian (x{tc.ratio:.2f}, p = {tc.p_value:.2g})"
+        for tc in r.tails.tails
+    ]
     lines.append(
+        f"  kurtosis test      z = {_fmt(r.tails.kurtosis_z, '.2f')}, "
+        f"p = {_fmt(r.tails.kurtosis_p_value, '.2g')} (heavier tails than Gaussian)"
+    )
+    return lines
+
+
+def _text_autocorrelation(r: AnalysisReport) -> list[str]:
+    a = r.autocorrelation
+    if a is None:
+        return []
+    return [f"  lag-1 correlation  {a.lag1:.3f} (independent: |r| < {a.white_noise_band:.3f})"]
+
+
+def _text_accuracy(r: AnalysisReport) -> list[str]:
+    if r.accuracy is None:
+        return []
+    return [
+        f"  N = (T/sigma)^2    {_fmt(r.accuracy.accuracy_N, '.6g')} "
+        f"± {_fmt(r.accuracy.accuracy_N_stderr, '.2g')}"
+    ]
+
+
+def _text_adev_accuracy(r: AnalysisReport) -> list[str]:
+    if r.adev_accuracy is None:
+        return []
+    return [
+        f"  1/ADEV^2(tau0)     {_fmt(r.adev_accuracy.accuracy_from_adev, '.6g')} "
+        f"(ratio to N {_fmt(r.adev_accuracy.ratio_to_accuracy_N, '.3f')})"
+    ]
+
+
+def _text_accumulated_error(r: AnalysisReport) -> list[str]:
+    ae = r.accumulated_error
+    if ae is None:
+        return []
+    return [
+        f"  var(sum of n)      grows as n^{ae.growth_exponent:.3f} "
+        f"(1 if independent); at n = {ae.n_periods[-1]}: {ae.ratio[-1]:.3g} x n sigma^2"
+    ]
+
+
+def _text_rate(r: AnalysisReport) -> list[str]:
+    if r.rate is None:
+        return []
+    return [
+        f"  rate               {_fmt(r.rate.rate_s_per_day, '.4g')} "
+        f"± {_fmt(r.rate.rate_stderr_s_per_day, '.2g')} s/day "
+        f"against T_R = {r.rate.reference_period_s:.9g} s (+ = gains)"
+    ]
+
+
+def _text_total_error(r: AnalysisReport) -> list[str]:
+    te = r.total_error
+    return [
         f"  total error E_T    final {_fmt(te.final_error_s, '.4g', ' s')}, "
         f"max |E_T| {_fmt(te.max_abs_error_s, '.4g', ' s')}"
-    )
-    if r.entropy is not None:
-        e = r.entropy
-        lines += [
-            "",
-            f"Entropy (T_env = {e.temperature_K:g} K)",
-            f"  measured           {_fmt(e.entropy_measured_J_per_K, '.5g', ' J/K')} per period "
-            "(dissipated energy / T_env)",
-            f"  paper formula      {_fmt(e.entropy_paper_per_radian_J_per_K, '.5g', ' J/K')} "
-            f"(I w0^2 A^2 / 2QT, per radian); x 2pi = "
-            f"{_fmt(e.entropy_paper_per_period_J_per_K, '.5g', ' J/K')} per period",
-            f"  energy in / noise / dissipated per period  {_fmt(e.energy_in_J, '.5g')} / "
-            f"{_fmt(e.energy_noise_J, '.3g')} / {_fmt(e.energy_dissipated_J, '.5g')} J "
-            f"(imbalance {_fmt(e.relative_imbalance, '.2g')})",
-            f"  N per entropy      {_fmt(e.accuracy_per_entropy_K_per_J, '.5g', ' K/J')}",
+    ]
+
+
+def _text_entropy(r: AnalysisReport) -> list[str]:
+    e = r.entropy
+    if e is None:
+        return []
+    return [
+        "",
+        f"Entropy (T_env = {e.temperature_K:g} K)",
+        f"  measured           {_fmt(e.entropy_measured_J_per_K, '.5g', ' J/K')} per period "
+        "(dissipated energy / T_env)",
+        f"  paper formula      {_fmt(e.entropy_paper_per_radian_J_per_K, '.5g', ' J/K')} "
+        f"(I w0^2 A^2 / 2QT, per radian); x 2pi = "
+        f"{_fmt(e.entropy_paper_per_period_J_per_K, '.5g', ' J/K')} per period",
+        f"  energy in / noise / dissipated per period  {_fmt(e.energy_in_J, '.5g')} / "
+        f"{_fmt(e.energy_noise_J, '.3g')} / {_fmt(e.energy_dissipated_J, '.5g')} J "
+        f"(imbalance {_fmt(e.relative_imbalance, '.2g')})",
+        f"  N per entropy      {_fmt(e.accuracy_per_entropy_K_per_J, '.5g', ' K/J')}",
+    ]
+
+
+def _text_box_counting(r: AnalysisReport) -> list[str]:
+    b = r.box_counting
+    if b is None:
+        return []
+    return [
+        f"  box counting       D = {b.dimension:.3f} ({b.cover}, k = {b.k_min}..{b.k_max}, "
+        f"2^k boxes per side)"
+    ]
+
+
+def _text_box_counting_points(r: AnalysisReport) -> list[str]:
+    b = r.box_counting_points
+    if b is None:
+        return []
+    return [f"    with {b.cover:<13s}D = {b.dimension:.3f} (k = {b.k_min}..{b.k_max})"]
+
+
+def _text_higuchi(r: AnalysisReport) -> list[str]:
+    if r.higuchi is None:
+        return []
+    return [
+        f"  Higuchi            D = {r.higuchi.dimension:.3f} (k = {r.higuchi.k_min}.."
+        f"{r.higuchi.k_max})"
+    ]
+
+
+def _text_hurst(label: str, fit: str, uncertainty: str, windows: str) -> Callable:
+    def text(r: AnalysisReport) -> list[str]:
+        h = getattr(r, fit)
+        if h is None:
+            return []
+        return [
+            f"  {label:<19s}H = {h.hurst:.3f} ± {_fmt(getattr(r, uncertainty), '.3f')} "
+            f"({windows.format(lo=h.scale_min, hi=h.scale_max)})"
         ]
-    lines += ["", "Fractal dimension of E_T(t) and memory"]
-    if r.box_counting is not None:
-        b = r.box_counting
-        lines.append(
-            f"  box counting       D = {b.dimension:.3f} ({b.cover}, k = {b.k_min}..{b.k_max}, "
-            f"2^k boxes per side)"
-        )
-    if r.box_counting_points is not None:
-        b = r.box_counting_points
-        lines.append(f"    with {b.cover:<13s}D = {b.dimension:.3f} (k = {b.k_min}..{b.k_max})")
-    if r.higuchi is not None:
-        lines.append(
-            f"  Higuchi            D = {r.higuchi.dimension:.3f} (k = {r.higuchi.k_min}.."
-            f"{r.higuchi.k_max})"
-        )
-    if r.hurst_dfa is not None:
-        h = r.hurst_dfa
-        lines.append(
-            f"  Hurst (DFA1)       H = {h.hurst:.3f} ± {_fmt(r.hurst_dfa_uncertainty, '.3f')} "
-            f"(windows {h.scale_min}..{h.scale_max} periods)"
-        )
-    if r.hurst_rs is not None:
-        h = r.hurst_rs
-        lines.append(
-            f"  Hurst (R/S)        H = {h.hurst:.3f} ± {_fmt(r.hurst_rs_uncertainty, '.3f')} "
-            f"(windows {h.scale_min}..{h.scale_max}; biased toward 0.5)"
-        )
-    if r.hurst_rs_corrected is not None:
-        lines.append(f"  Hurst (R/S, Anis-Lloyd corrected) H = {r.hurst_rs_corrected.hurst:.3f}")
-    if r.dimension_check is not None:
-        c = r.dimension_check
+
+    return text
+
+
+def _text_hurst_rs_corrected(r: AnalysisReport) -> list[str]:
+    if r.hurst_rs_corrected is None:
+        return []
+    return [f"  Hurst (R/S, Anis-Lloyd corrected) H = {r.hurst_rs_corrected.hurst:.3f}"]
+
+
+def _text_dimension_check(r: AnalysisReport) -> list[str]:
+    lines = []
+    c = r.dimension_check
+    if c is not None:
         verdict = {True: "consistent", False: "NOT consistent", None: "n/a"}[c.higuchi_consistent]
         lines.append(
             f"  D = 2 - H          2 - H = {c.expected_dimension:.3f}; Higuchi "
             f"{_fmt(c.higuchi_minus_expected, '+.3f')} ({verdict}, tol {c.tolerance:.3f}); "
             f"box {_fmt(c.box_minus_expected, '+.3f')}"
         )
-    lines.append(f"  note: {BIAS_NOTE}")
-    if r.stability is not None:
-        st = r.stability
-        lines += [
-            "",
-            f"Stability (tau0 = mean period = {st.tau0_s:.6g} s; phase = E_T)",
-            "  tau [s]        ADEV [ci]                     MDEV          TDEV [s]",
-        ]
-        for j in range(st.adev.tau_s.size):
-            md = st.mdev.value[j] if j < st.mdev.value.size else float("nan")
-            td = st.tdev.value[j] if j < st.tdev.value.size else float("nan")
-            lines.append(
-                f"  {st.adev.tau_s[j]:<12.6g} {st.adev.value[j]:.4e} "
-                f"[{st.adev.ci_low[j]:.3e}, {st.adev.ci_high[j]:.3e}]  {md:.4e}    {td:.4e}"
-            )
-        lines.append(f"  dominant noise: {st.dominant_noise}; ADEV slope {st.adev_slope:.2f}")
-    if r.summary_check is not None:
-        bad = [row["key"] for row in r.summary_check.rows if not row["agrees"]]
-        lines += [
-            "",
-            "Run summary check: "
-            + ("agrees" if not bad else "DISAGREES on " + ", ".join(bad))
-            + f" ({len(r.summary_check.rows)} numbers)",
-        ]
-    if r.skipped:
-        lines += ["", "Skipped"]
-        lines += [f"  {k}: {v}" for k, v in r.skipped.items()]
-    return "\n".join(lines)
+    return [*lines, f"  note: {BIAS_NOTE}"]
+
+
+def _text_stability(r: AnalysisReport) -> list[str]:
+    st = r.stability
+    if st is None:
+        return []
+    lines = [
+        "",
+        f"Stability (tau0 = mean period = {st.tau0_s:.6g} s; phase = E_T)",
+        "  tau [s]        ADEV [ci]                     MDEV          TDEV [s]",
+    ]
+    for j in range(st.adev.tau_s.size):
+        md = st.mdev.value[j] if j < st.mdev.value.size else float("nan")
+        td = st.tdev.value[j] if j < st.tdev.value.size else float("nan")
+        lines.append(
+            f"  {st.adev.tau_s[j]:<12.6g} {st.adev.value[j]:.4e} "
+            f"[{st.adev.ci_low[j]:.3e}, {st.adev.ci_high[j]:.3e}]  {md:.4e}    {td:.4e}"
+        )
+    lines.append(f"  dominant noise: {st.dominant_noise}; ADEV slope {st.adev_slope:.2f}")
+    return lines
+
+
+def _text_summary_check(r: AnalysisReport) -> list[str]:
+    if r.summary_check is None:
+        return []
+    bad = [row["key"] for row in r.summary_check.rows if not row["agrees"]]
+    return [
+        "",
+        "Run summary check: "
+        + ("agrees" if not bad else "DISAGREES on " + ", ".join(bad))
+        + f" ({len(r.summary_check.rows)} numbers)",
+    ]
+
+
+def _none(r: AnalysisReport) -> list[str]:
+    return []
+
+
+@dataclass(frozen=True)
+class Section:
+    """One section of the report: a field of :class:`AnalysisReport` of the same name.
+
+    Attributes
+    ----------
+    name : str
+        The field, and the key of its reason in ``skipped``.
+    compute : callable
+        ``compute(inputs, sections) -> value``; a :class:`~horolab.errors.HorolabError`
+        skips the section (with ``may_skip``) or stops the analysis.
+    text : callable
+        ``text(report) -> lines`` printed by :func:`format_report` (none when absent).
+    headline : dict of str to callable
+        ``--json`` headline keys and how each is read from the section's value.
+    absent : dict
+        Headline values when the section is absent (default None).
+    heading : str
+        A heading printed before the section's lines.
+    full : bool
+        Whether ``--json`` holds the whole section (its ``to_dict()``), under
+        ``json_key`` (default ``name``).
+    may_skip : bool
+        Whether too few data skip the section (else they stop the analysis).
+    """
+
+    name: str
+    compute: Callable[[_Inputs, _Sections], Any]
+    text: Callable[[AnalysisReport], list[str]] = _none
+    headline: Mapping[str, Callable[[Any], Any]] = field(default_factory=dict)
+    absent: Mapping[str, Any] = field(default_factory=dict)
+    heading: str = ""
+    full: bool = True
+    json_key: str = ""
+    may_skip: bool = True
+
+
+def _records(name: str) -> Callable[[Any], Any]:
+    return lambda st: getattr(st, name).records()
+
+
+#: The report's sections, in the order they are printed and written to ``--json``.
+SECTIONS: tuple[Section, ...] = (
+    Section(
+        "statistics",
+        lambda i, s: period_statistics(i.p),
+        _text_statistics,
+        headline={
+            "mean_period_s": lambda v: v.mean_period_s,
+            "std_period_s": lambda v: v.std_period_s,
+            "skewness": lambda v: v.skewness,
+            "excess_kurtosis": lambda v: v.excess_kurtosis,
+        },
+        heading="Periods",
+        may_skip=False,
+    ),
+    Section("histogram", lambda i, s: period_histogram(i.p, i.bins)),
+    Section("tails", lambda i, s: tail_excess(i.p), _text_tails),
+    Section("autocorrelation", lambda i, s: autocorrelation(i.p), _text_autocorrelation),
+    Section(
+        "accuracy",
+        lambda i, s: accuracy(i.p),
+        _text_accuracy,
+        headline={
+            "accuracy_N": lambda v: v.accuracy_N,
+            "accuracy_N_stderr": lambda v: v.accuracy_N_stderr,
+        },
+        heading="Accuracy",
+    ),
+    Section("adev_accuracy", _adev_accuracy, _text_adev_accuracy),
+    Section("accumulated_error", lambda i, s: accumulated_error(i.p), _text_accumulated_error),
+    Section(
+        "rate",
+        lambda i, s: rate(i.p, i.t_ref),
+        _text_rate,
+        headline={
+            "rate_s_per_day": lambda v: v.rate_s_per_day,
+            "rate_stderr_s_per_day": lambda v: v.rate_stderr_s_per_day,
+        },
+    ),
+    Section(
+        "total_error",
+        lambda i, s: total_error(i.p, i.t_ref, start_s=i.start_s),
+        _text_total_error,
+        may_skip=False,
+    ),
+    Section(
+        "entropy",
+        _entropy,
+        _text_entropy,
+        headline={"entropy_per_period_J_per_K": lambda v: v.entropy_measured_J_per_K},
+    ),
+    Section(
+        "box_counting",
+        lambda i, s: box_counting(
+            s["total_error"].time_s,
+            s["total_error"].error_s,
+            i.box_k_min,
+            i.box_k_max,
+            cover=i.box_cover,
+        ),
+        _text_box_counting,
+        headline={
+            "box_dimension": lambda v: v.dimension,
+            "box_dimension_k_range": lambda v: [v.k_min, v.k_max],
+            "box_dimension_cover": lambda v: v.cover,
+        },
+        heading="Fractal dimension of E_T(t) and memory",
+    ),
+    Section("box_counting_points", _other_cover, _text_box_counting_points),
+    Section(
+        "dimension_vs_length",
+        lambda i, s: dimension_vs_length(
+            s["total_error"].time_s,
+            s["total_error"].error_s,
+            i.lengths,
+            method=i.length_method,
+            cover=i.box_cover,  # type: ignore[arg-type]
+        ),
+    ),
+    Section(
+        "higuchi",
+        lambda i, s: higuchi_dimension(s["total_error"].error_s, k_max=i.higuchi_k_max),
+        _text_higuchi,
+        headline={"higuchi_dimension": lambda v: v.dimension},
+    ),
+    Section(
+        "hurst_dfa",
+        lambda i, s: hurst_dfa(i.p, i.dfa_scales[0], i.dfa_scales[1]),
+        _text_hurst(
+            "Hurst (DFA1)", "hurst_dfa", "hurst_dfa_uncertainty", "windows {lo}..{hi} periods"
+        ),
+        headline={"hurst_dfa": lambda v: v.hurst},
+        json_key="hurst_dfa_fit",
+    ),
+    Section(
+        "hurst_dfa_uncertainty",
+        _hurst_uncertainty("hurst_dfa", 0),
+        headline={"hurst_dfa_uncertainty": lambda v: v},
+        full=False,
+        may_skip=False,
+    ),
+    Section(
+        "hurst_rs",
+        lambda i, s: hurst_rs(i.p, i.rs_scales[0], i.rs_scales[1]),
+        _text_hurst(
+            "Hurst (R/S)",
+            "hurst_rs",
+            "hurst_rs_uncertainty",
+            "windows {lo}..{hi}; biased toward 0.5",
+        ),
+        headline={"hurst_rs": lambda v: v.hurst},
+        json_key="hurst_rs_fit",
+    ),
+    Section(
+        "hurst_rs_uncertainty",
+        _hurst_uncertainty("hurst_rs", 1),
+        headline={"hurst_rs_uncertainty": lambda v: v},
+        full=False,
+        may_skip=False,
+    ),
+    Section(
+        "hurst_rs_corrected",
+        lambda i, s: hurst_rs(i.p, i.rs_scales[0], i.rs_scales[1], correction="anis-lloyd"),
+        _text_hurst_rs_corrected,
+    ),
+    Section("dimension_check", _dimension_check, _text_dimension_check, may_skip=False),
+    Section(
+        "stability",
+        lambda i, s: clock_stability(i.p, i.t_ref, tau0_s=i.tau0_s),
+        _text_stability,
+        headline={
+            "dominant_noise": lambda v: v.dominant_noise,
+            "adev": _records("adev"),
+            "mdev": _records("mdev"),
+            "tdev": _records("tdev"),
+        },
+        absent={"adev": [], "mdev": [], "tdev": []},
+    ),
+    # filled in from the run's own summary once the report stands (see analyze_periods)
+    Section("summary_check", lambda i, s: None, _text_summary_check, may_skip=False),
+)
+_BY_NAME = {sec.name: sec for sec in SECTIONS}
