@@ -72,11 +72,12 @@ the half-Gaussian).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
-from scipy import special, stats
+from scipy import stats
 
 from ..errors import HorolabError
 from ..results import Result, internal
@@ -101,9 +102,45 @@ def _as_samples(samples: Any, positive: bool) -> np.ndarray:
     return u
 
 
+class _Candidate:
+    """A candidate distribution as one of :mod:`scipy.stats`'s: ``pdf``, ``logpdf``,
+    ``cdf`` and ``ppf`` are those of :attr:`frozen`; ``sample`` draws from a numpy
+    Generator (its own draws, so that a table made from a seed stays the same)."""
+
+    name: ClassVar[str]
+    n_params: ClassVar[int]
+    kT: float
+
+    @cached_property
+    def frozen(self) -> Any:
+        """The :mod:`scipy.stats` distribution with the fitted parameters."""
+        raise NotImplementedError
+
+    @property
+    def scale(self) -> float:
+        """``sqrt(kT)`` (``m = 1``), the scale of the distribution."""
+        return math.sqrt(self.kT)
+
+    def pdf(self, u: Any) -> np.ndarray:
+        return self.frozen.pdf(u)
+
+    def logpdf(self, u: Any) -> np.ndarray:
+        return self.frozen.logpdf(u)
+
+    def cdf(self, u: Any) -> np.ndarray:
+        return self.frozen.cdf(u)
+
+    def ppf(self, q: Any) -> np.ndarray:
+        return self.frozen.ppf(q)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The name and the fitted parameters."""
+        return {"name": self.name, **{f.name: getattr(self, f.name) for f in fields(self)}}
+
+
 @dataclass(frozen=True)
-class Gaussian:
-    """Eq. MB's shape with a free centre: ``N(mean, kT)`` (``m = 1``)."""
+class Gaussian(_Candidate):
+    """Eq. MB's shape with a free centre: ``N(mean, kT)`` (``m = 1``; :data:`scipy.stats.norm`)."""
 
     mean: float
     kT: float
@@ -116,33 +153,19 @@ class Gaussian:
         u = _as_samples(samples, positive=False)
         return cls(float(np.mean(u)), float(np.var(u)))
 
-    @property
-    def scale(self) -> float:
-        return math.sqrt(self.kT)
-
-    def pdf(self, u: Any) -> np.ndarray:
-        return stats.norm.pdf(u, self.mean, self.scale)
-
-    def logpdf(self, u: Any) -> np.ndarray:
-        return stats.norm.logpdf(u, self.mean, self.scale)
-
-    def cdf(self, u: Any) -> np.ndarray:
-        return stats.norm.cdf(u, self.mean, self.scale)
-
-    def ppf(self, q: Any) -> np.ndarray:
-        return stats.norm.ppf(q, self.mean, self.scale)
+    @cached_property
+    def frozen(self) -> Any:
+        return stats.norm(self.mean, self.scale)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` draws (may be negative)."""
         return rng.normal(self.mean, self.scale, n)
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "mean": self.mean, "kT": self.kT}
-
 
 @dataclass(frozen=True)
-class MaxwellBoltzmann:
-    """Eq. MB of the paper: ``f(v) = sqrt(1 / 2 pi kT) exp(-v^2 / 2 kT)`` (``m = 1``)."""
+class MaxwellBoltzmann(_Candidate):
+    """Eq. MB of the paper: ``f(v) = sqrt(1 / 2 pi kT) exp(-v^2 / 2 kT)`` (``m = 1``;
+    :data:`scipy.stats.norm` centred on 0)."""
 
     kT: float
     name: ClassVar[str] = "maxwell_boltzmann"
@@ -154,32 +177,18 @@ class MaxwellBoltzmann:
         v = _as_samples(samples, positive=False)
         return cls(float(np.mean(v * v)))
 
-    @property
-    def scale(self) -> float:
-        return math.sqrt(self.kT)
-
-    def pdf(self, v: Any) -> np.ndarray:
-        return stats.norm.pdf(v, 0.0, self.scale)
-
-    def logpdf(self, v: Any) -> np.ndarray:
-        return stats.norm.logpdf(v, 0.0, self.scale)
-
-    def cdf(self, v: Any) -> np.ndarray:
-        return stats.norm.cdf(v, 0.0, self.scale)
-
-    def ppf(self, q: Any) -> np.ndarray:
-        return stats.norm.ppf(q, 0.0, self.scale)
+    @cached_property
+    def frozen(self) -> Any:
+        return stats.norm(0.0, self.scale)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         return rng.normal(0.0, self.scale, n)
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "kT": self.kT}
-
 
 @dataclass(frozen=True)
-class HalfGaussian:
-    """Eq. MB folded onto speeds: ``p(u) = sqrt(2 / pi kT) exp(-u^2 / 2 kT)``, ``u > 0``."""
+class HalfGaussian(_Candidate):
+    """Eq. MB folded onto speeds: ``p(u) = sqrt(2 / pi kT) exp(-u^2 / 2 kT)``, ``u > 0``
+    (:data:`scipy.stats.halfnorm`)."""
 
     kT: float
     name: ClassVar[str] = "half_gaussian"
@@ -191,33 +200,18 @@ class HalfGaussian:
         u = _as_samples(samples, positive=True)
         return cls(float(np.mean(u * u)))
 
-    def pdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        out = math.sqrt(2.0 / (math.pi * self.kT)) * np.exp(-(u * u) / (2.0 * self.kT))
-        return np.where(u >= 0, out, 0.0)
-
-    def logpdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        out = 0.5 * math.log(2.0 / (math.pi * self.kT)) - (u * u) / (2.0 * self.kT)
-        return np.where(u >= 0, out, -np.inf)
-
-    def cdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.where(u > 0, special.erf(np.maximum(u, 0) / math.sqrt(2.0 * self.kT)), 0.0)
-
-    def ppf(self, q: Any) -> np.ndarray:
-        return math.sqrt(2.0 * self.kT) * special.erfinv(np.asarray(q, dtype=float))
+    @cached_property
+    def frozen(self) -> Any:
+        return stats.halfnorm(scale=self.scale)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return np.abs(rng.normal(0.0, math.sqrt(self.kT), n))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "kT": self.kT}
+        return np.abs(rng.normal(0.0, self.scale, n))
 
 
 @dataclass(frozen=True)
-class FluxMaxwellian:
-    """Flux-weighted 1-D Maxwellian (Rayleigh): ``p(u) = (u / kT) exp(-u^2 / 2 kT)``, ``u > 0``.
+class FluxMaxwellian(_Candidate):
+    """Flux-weighted 1-D Maxwellian (Rayleigh): ``p(u) = (u / kT) exp(-u^2 / 2 kT)``, ``u > 0``
+    (:data:`scipy.stats.rayleigh`).
 
     The distribution of the impact speeds of a 1-D Maxwell-Boltzmann gas of
     temperature ``kT`` (``m = 1``) on a wall.
@@ -233,28 +227,12 @@ class FluxMaxwellian:
         u = _as_samples(samples, positive=True)
         return cls(0.5 * float(np.mean(u * u)))
 
-    def pdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.where(u >= 0, u / self.kT * np.exp(-(u * u) / (2.0 * self.kT)), 0.0)
-
-    def logpdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        with np.errstate(divide="ignore"):
-            out = np.log(np.maximum(u, 0.0) / self.kT) - (u * u) / (2.0 * self.kT)
-        return np.where(u > 0, out, -np.inf)
-
-    def cdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.where(u > 0, -np.expm1(-(u * u) / (2.0 * self.kT)), 0.0)
-
-    def ppf(self, q: Any) -> np.ndarray:
-        return np.sqrt(-2.0 * self.kT * np.log1p(-np.asarray(q, dtype=float)))
+    @cached_property
+    def frozen(self) -> Any:
+        return stats.rayleigh(scale=self.scale)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return rng.rayleigh(math.sqrt(self.kT), n)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "kT": self.kT}
+        return rng.rayleigh(self.scale, n)
 
 
 @dataclass(frozen=True, eq=False)
