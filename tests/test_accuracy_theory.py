@@ -59,7 +59,7 @@ def test_escapement_term_is_the_first_harmonic_of_the_grasshopper_torque():
 
     def period(a):
         alpha, vel = a * np.cos(psi), -np.sin(psi)
-        torque = -m0 * np.sign(alpha - ar * np.sign(vel))  # the driving form (NOTES §1)
+        torque = -m0 * np.sign(alpha - ar * np.sign(vel))  # the driving form (docs/model.md, C1)
         k = -np.mean(torque * np.cos(psi)) * 2 / a  # in-phase part: extra stiffness
         return t0 * (1 - k / (2 * i * w**2))
 

@@ -108,7 +108,9 @@ def draw_raw(
 
 
 def kernel_args(clock: Clock) -> tuple:
-    """The scalar and array arguments of :func:`kernel.integrate_chunk` for ``clock``."""
+    """The arguments of the event kernels (:mod:`horolab.engine.lanes`,
+    :func:`horolab.engine.kernel_events.integrate_chunk_events`) for ``clock``:
+    ``(k, c, 1/I, gamma, dt, escapement parameters, KernelNoise)``."""
     p = clock.pendulum
     inertia = p.inertia
     k = p.gravity_torque_Nm / inertia

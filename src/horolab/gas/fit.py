@@ -53,7 +53,7 @@ automatic window, :func:`integrated_time`) gives an effective sample size
 ``n_eff``, an approximate correction for the correlation. Prefer it when judging
 one run.
 
-What the paper's gas gives (measured; see the tests and the report of issue 6).
+What the paper's gas gives (measured; see tests/test_gas_fit.py).
 The wall hits are exactly the flux-weighted gas velocities (``<u> = <v^2>/<|v|>``
 and ``<u^2> = <|v|^3>/<|v|>`` to 0.1 %). But the gas itself is not quite
 Maxwellian: its velocities have kurtosis ~2.7 instead of 3 (lighter tails),

@@ -2,7 +2,7 @@
 
 :func:`run_points` is the only place where a sweep calls the simulator. Points of a
 batch that share the integration scheme and the noise kind run as one ensemble
-(:func:`horolab.simulate_ensemble`, the lane kernel: SIMD across points); each row is
+(:func:`horolab.simulate.simulate_ensemble`, the lane kernel: SIMD across points); each row is
 exactly what :func:`run_point` — a single :func:`horolab.simulate` — gives for that
 point (a clock's result does not depend on the clocks it ran with). Both are pure,
 module-level functions (picklable by reference), used unchanged in-process, in a
