@@ -8,7 +8,7 @@ The public API: build a :class:`Clock` from the model dataclasses (SI units) and
 import sys
 import types
 
-from ._version import __version__
+from ._version import __version__ as __version__  # re-exported
 
 #: Public names and the modules that define them, imported on first use so that
 #: ``import horolab`` (and ``horolab --help``) loads neither numpy nor numba.
@@ -68,25 +68,4 @@ class _Package(types.ModuleType):
 sys.modules[__name__].__class__ = _Package
 
 
-__all__ = [
-    "ChronometerEscapement",
-    "Clock",
-    "Environment",
-    "FitResult",
-    "GasNoise",
-    "GrasshopperEscapement",
-    "Integration",
-    "MaxwellBoltzmannNoise",
-    "NoEscapement",
-    "NoNoise",
-    "Pendulum",
-    "SimulationResult",
-    "WhiteNoise",
-    "__version__",
-    "apply_set",
-    "clock_from_config",
-    "clock_to_config",
-    "fit",
-    "load_preset",
-    "simulate",
-]
+__all__ = sorted({*_LAZY, "__version__", "fit"})

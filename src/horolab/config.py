@@ -38,6 +38,23 @@ def _fields(cls: type) -> dict[str, dataclasses.Field]:
     return {f.name: f for f in dataclasses.fields(cls)}
 
 
+class DottedKey:
+    """Mixin for a setting named by a configuration key ``section.name``
+    (``"pendulum.quality_factor"``): its ``section`` and ``name``."""
+
+    key: str
+
+    @property
+    def section(self) -> str:
+        """The section: ``"pendulum"`` of ``"pendulum.quality_factor"``."""
+        return self.key.split(".", 1)[0]
+
+    @property
+    def name(self) -> str:
+        """The key inside the section: ``"quality_factor"``."""
+        return self.key.split(".", 1)[1]
+
+
 def section_keys(section: str, kind: str | None = None) -> list[str]:
     """The keys allowed in ``section`` (for ``kind`` where the section has kinds)."""
     if section in PLAIN_SECTIONS:

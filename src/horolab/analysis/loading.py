@@ -91,15 +91,23 @@ def _is_float(v: Any) -> bool:
     return True
 
 
-def _from_ticks(ticks: np.ndarray, ticks_per_period: int, where: str):
-    t = finite_series(f"{where}: tick times", ticks, min_count=2)
+def _increasing(t: np.ndarray, what: str, label: str, first: int) -> np.ndarray:
+    """The steps of ``t``, refused unless all > 0; an error names the first bad entry
+    as ``label`` number ``first`` + its index (values count from 1, rows after a header
+    from 2)."""
     d = np.diff(t)
     if np.any(d <= 0):
         i = int(np.flatnonzero(d <= 0)[0])
         raise HorolabError(
-            f"{where}: tick times must increase strictly (value {i + 1}: "
-            f"{float(t[i + 1])!r} after {float(t[i])!r})"
+            f"{what} must increase strictly ({label} {i + first}: {float(t[i + 1])!r} "
+            f"after {float(t[i])!r})"
         )
+    return d
+
+
+def _from_ticks(ticks: np.ndarray, ticks_per_period: int, where: str):
+    t = finite_series(f"{where}: tick times", ticks, min_count=2)
+    _increasing(t, f"{where}: tick times", "value", 1)
     sel = t[::ticks_per_period]
     return np.diff(sel), sel[:-1]
 
@@ -228,13 +236,7 @@ def _from_phase(
     x = PHASE_ERROR_NAMES[x_name] * finite_series(
         f"{where}: {x_name}", _numeric(table, x_name, where), min_count=3
     )
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        i = int(np.flatnonzero(dt <= 0)[0])
-        raise HorolabError(
-            f"{where}: {t_name} must increase strictly (row {i + 2}: {float(t[i + 1])!r} "
-            f"after {float(t[i])!r})"
-        )
+    dt = _increasing(t, f"{where}: {t_name}", "row", 2)
     counted = dt + np.diff(x)
     if np.any(counted <= 0):
         i = int(np.flatnonzero(counted <= 0)[0])

@@ -424,7 +424,10 @@ def format_report(r: AnalysisReport) -> str:
     for sec in SECTIONS:
         if sec.heading:
             lines += ["", sec.heading]
-        lines += sec.text(r)
+        value = getattr(r, sec.name)
+        if value is not None:
+            lines += sec.text(value, r)
+        lines += sec.footer
     if r.skipped:
         lines += ["", "Skipped"]
         lines += [f"  {k}: {v}" for k, v in r.skipped.items()]
@@ -497,8 +500,7 @@ def _other_cover(i: _Inputs, s: _Sections) -> BoxCounting:
 # --- how each is printed ---
 
 
-def _text_statistics(r: AnalysisReport) -> list[str]:
-    s = r.statistics
+def _text_statistics(s: PeriodStatistics, r: AnalysisReport) -> list[str]:
     return [
         f"  mean               {_fmt(s.mean_period_s, '.9g', ' s')}  "
         f"(± {_fmt(s.stderr_mean_s, '.2g', ' s')} if independent)",
@@ -508,78 +510,59 @@ def _text_statistics(r: AnalysisReport) -> list[str]:
     ]
 
 
-def _text_tails(r: AnalysisReport) -> list[str]:
-    if r.tails is None:
-        return []
+def _text_tails(t: TailExcess, r: AnalysisReport) -> list[str]:
     lines = [
         f"  beyond {tc.threshold_sigma:g} sigma     {tc.observed} observed, "
         f"{tc.expected:.1f} Gaussian (x{tc.ratio:.2f}, p = {tc.p_value:.2g})"
-        for tc in r.tails.tails
+        for tc in t.tails
     ]
     lines.append(
-        f"  kurtosis test      z = {_fmt(r.tails.kurtosis_z, '.2f')}, "
-        f"p = {_fmt(r.tails.kurtosis_p_value, '.2g')} (heavier tails than Gaussian)"
+        f"  kurtosis test      z = {_fmt(t.kurtosis_z, '.2f')}, "
+        f"p = {_fmt(t.kurtosis_p_value, '.2g')} (heavier tails than Gaussian)"
     )
     return lines
 
 
-def _text_autocorrelation(r: AnalysisReport) -> list[str]:
-    a = r.autocorrelation
-    if a is None:
-        return []
+def _text_autocorrelation(a: Autocorrelation, r: AnalysisReport) -> list[str]:
     return [f"  lag-1 correlation  {a.lag1:.3f} (independent: |r| < {a.white_noise_band:.3f})"]
 
 
-def _text_accuracy(r: AnalysisReport) -> list[str]:
-    if r.accuracy is None:
-        return []
+def _text_accuracy(a: Accuracy, r: AnalysisReport) -> list[str]:
     return [
-        f"  N = (T/sigma)^2    {_fmt(r.accuracy.accuracy_N, '.6g')} "
-        f"± {_fmt(r.accuracy.accuracy_N_stderr, '.2g')}"
+        f"  N = (T/sigma)^2    {_fmt(a.accuracy_N, '.6g')} ± {_fmt(a.accuracy_N_stderr, '.2g')}"
     ]
 
 
-def _text_adev_accuracy(r: AnalysisReport) -> list[str]:
-    if r.adev_accuracy is None:
-        return []
+def _text_adev_accuracy(a: AdevAccuracy, r: AnalysisReport) -> list[str]:
     return [
-        f"  1/ADEV^2(tau0)     {_fmt(r.adev_accuracy.accuracy_from_adev, '.6g')} "
-        f"(ratio to N {_fmt(r.adev_accuracy.ratio_to_accuracy_N, '.3f')})"
+        f"  1/ADEV^2(tau0)     {_fmt(a.accuracy_from_adev, '.6g')} "
+        f"(ratio to N {_fmt(a.ratio_to_accuracy_N, '.3f')})"
     ]
 
 
-def _text_accumulated_error(r: AnalysisReport) -> list[str]:
-    ae = r.accumulated_error
-    if ae is None:
-        return []
+def _text_accumulated_error(ae: AccumulatedError, r: AnalysisReport) -> list[str]:
     return [
         f"  var(sum of n)      grows as n^{ae.growth_exponent:.3f} "
         f"(1 if independent); at n = {ae.n_periods[-1]}: {ae.ratio[-1]:.3g} x n sigma^2"
     ]
 
 
-def _text_rate(r: AnalysisReport) -> list[str]:
-    if r.rate is None:
-        return []
+def _text_rate(v: Rate, r: AnalysisReport) -> list[str]:
     return [
-        f"  rate               {_fmt(r.rate.rate_s_per_day, '.4g')} "
-        f"± {_fmt(r.rate.rate_stderr_s_per_day, '.2g')} s/day "
-        f"against T_R = {r.rate.reference_period_s:.9g} s (+ = gains)"
+        f"  rate               {_fmt(v.rate_s_per_day, '.4g')} "
+        f"± {_fmt(v.rate_stderr_s_per_day, '.2g')} s/day "
+        f"against T_R = {v.reference_period_s:.9g} s (+ = gains)"
     ]
 
 
-def _text_total_error(r: AnalysisReport) -> list[str]:
-    te = r.total_error
+def _text_total_error(te: TotalError, r: AnalysisReport) -> list[str]:
     return [
         f"  total error E_T    final {_fmt(te.final_error_s, '.4g', ' s')}, "
         f"max |E_T| {_fmt(te.max_abs_error_s, '.4g', ' s')}"
     ]
 
 
-def _text_entropy(r: AnalysisReport) -> list[str]:
-    e = r.entropy
-    if e is None:
-        return []
+def _text_entropy(e: EntropyBudget, r: AnalysisReport) -> list[str]:
     return [
         "",
         f"Entropy (T_env = {e.temperature_K:g} K)",
@@ -595,37 +578,23 @@ def _text_entropy(r: AnalysisReport) -> list[str]:
     ]
 
 
-def _text_box_counting(r: AnalysisReport) -> list[str]:
-    b = r.box_counting
-    if b is None:
-        return []
+def _text_box_counting(b: BoxCounting, r: AnalysisReport) -> list[str]:
     return [
         f"  box counting       D = {b.dimension:.3f} ({b.cover}, k = {b.k_min}..{b.k_max}, "
         f"2^k boxes per side)"
     ]
 
 
-def _text_box_counting_points(r: AnalysisReport) -> list[str]:
-    b = r.box_counting_points
-    if b is None:
-        return []
+def _text_box_counting_points(b: BoxCounting, r: AnalysisReport) -> list[str]:
     return [f"    with {b.cover:<13s}D = {b.dimension:.3f} (k = {b.k_min}..{b.k_max})"]
 
 
-def _text_higuchi(r: AnalysisReport) -> list[str]:
-    if r.higuchi is None:
-        return []
-    return [
-        f"  Higuchi            D = {r.higuchi.dimension:.3f} (k = {r.higuchi.k_min}.."
-        f"{r.higuchi.k_max})"
-    ]
+def _text_higuchi(h: HiguchiDimension, r: AnalysisReport) -> list[str]:
+    return [f"  Higuchi            D = {h.dimension:.3f} (k = {h.k_min}..{h.k_max})"]
 
 
-def _text_hurst(label: str, fit: str, uncertainty: str, windows: str) -> Callable:
-    def text(r: AnalysisReport) -> list[str]:
-        h = getattr(r, fit)
-        if h is None:
-            return []
+def _text_hurst(label: str, uncertainty: str, windows: str) -> Callable:
+    def text(h: HurstEstimate, r: AnalysisReport) -> list[str]:
         return [
             f"  {label:<19s}H = {h.hurst:.3f} ± {_fmt(getattr(r, uncertainty), '.3f')} "
             f"({windows.format(lo=h.scale_min, hi=h.scale_max)})"
@@ -634,29 +603,20 @@ def _text_hurst(label: str, fit: str, uncertainty: str, windows: str) -> Callabl
     return text
 
 
-def _text_hurst_rs_corrected(r: AnalysisReport) -> list[str]:
-    if r.hurst_rs_corrected is None:
-        return []
-    return [f"  Hurst (R/S, Anis-Lloyd corrected) H = {r.hurst_rs_corrected.hurst:.3f}"]
+def _text_hurst_rs_corrected(h: HurstEstimate, r: AnalysisReport) -> list[str]:
+    return [f"  Hurst (R/S, Anis-Lloyd corrected) H = {h.hurst:.3f}"]
 
 
-def _text_dimension_check(r: AnalysisReport) -> list[str]:
-    lines = []
-    c = r.dimension_check
-    if c is not None:
-        verdict = {True: "consistent", False: "NOT consistent", None: "n/a"}[c.higuchi_consistent]
-        lines.append(
-            f"  D = 2 - H          2 - H = {c.expected_dimension:.3f}; Higuchi "
-            f"{_fmt(c.higuchi_minus_expected, '+.3f')} ({verdict}, tol {c.tolerance:.3f}); "
-            f"box {_fmt(c.box_minus_expected, '+.3f')}"
-        )
-    return [*lines, f"  note: {BIAS_NOTE}"]
+def _text_dimension_check(c: DimensionCheck, r: AnalysisReport) -> list[str]:
+    verdict = {True: "consistent", False: "NOT consistent", None: "n/a"}[c.higuchi_consistent]
+    return [
+        f"  D = 2 - H          2 - H = {c.expected_dimension:.3f}; Higuchi "
+        f"{_fmt(c.higuchi_minus_expected, '+.3f')} ({verdict}, tol {c.tolerance:.3f}); "
+        f"box {_fmt(c.box_minus_expected, '+.3f')}"
+    ]
 
 
-def _text_stability(r: AnalysisReport) -> list[str]:
-    st = r.stability
-    if st is None:
-        return []
+def _text_stability(st: Stability, r: AnalysisReport) -> list[str]:
     lines = [
         "",
         f"Stability (tau0 = mean period = {st.tau0_s:.6g} s; phase = E_T)",
@@ -673,19 +633,17 @@ def _text_stability(r: AnalysisReport) -> list[str]:
     return lines
 
 
-def _text_summary_check(r: AnalysisReport) -> list[str]:
-    if r.summary_check is None:
-        return []
-    bad = [row["key"] for row in r.summary_check.rows if not row["agrees"]]
+def _text_summary_check(sc: SummaryCheck, r: AnalysisReport) -> list[str]:
+    bad = [row["key"] for row in sc.rows if not row["agrees"]]
     return [
         "",
         "Run summary check: "
         + ("agrees" if not bad else "DISAGREES on " + ", ".join(bad))
-        + f" ({len(r.summary_check.rows)} numbers)",
+        + f" ({len(sc.rows)} numbers)",
     ]
 
 
-def _none(r: AnalysisReport) -> list[str]:
+def _none(value: Any, r: AnalysisReport) -> list[str]:
     return []
 
 
@@ -701,13 +659,16 @@ class Section:
         ``compute(inputs, sections) -> value``; a :class:`~horolab.errors.HorolabError`
         skips the section (with ``may_skip``) or stops the analysis.
     text : callable
-        ``text(report) -> lines`` printed by :func:`format_report` (none when absent).
+        ``text(value, report) -> lines`` printed by :func:`format_report` when the
+        section is present.
     headline : dict of str to callable
         ``--json`` headline keys and how each is read from the section's value.
     absent : dict
         Headline values when the section is absent (default None).
     heading : str
         A heading printed before the section's lines.
+    footer : tuple of str
+        Lines printed after them, present or not.
     full : bool
         Whether ``--json`` holds the whole section (its ``to_dict()``), under
         ``json_key`` (default ``name``).
@@ -717,13 +678,37 @@ class Section:
 
     name: str
     compute: Callable[[_Inputs, _Sections], Any]
-    text: Callable[[AnalysisReport], list[str]] = _none
+    text: Callable[[Any, AnalysisReport], list[str]] = _none
     headline: Mapping[str, Callable[[Any], Any]] = field(default_factory=dict)
     absent: Mapping[str, Any] = field(default_factory=dict)
     heading: str = ""
+    footer: tuple[str, ...] = ()
     full: bool = True
     json_key: str = ""
     may_skip: bool = True
+
+
+def _hurst_sections(
+    name: str, estimator: Callable, scales: str, label: str, windows: str, seed_offset: int
+) -> tuple[Section, Section]:
+    """A Hurst estimate (``--json``: ``{name}_fit``) and its surrogate uncertainty."""
+    uncertainty = f"{name}_uncertainty"
+    return (
+        Section(
+            name,
+            lambda i, s: estimator(i.p, *getattr(i, scales)),
+            _text_hurst(label, uncertainty, windows),
+            headline={name: lambda v: v.hurst},
+            json_key=f"{name}_fit",
+        ),
+        Section(
+            uncertainty,
+            _hurst_uncertainty(name, seed_offset),
+            headline={uncertainty: lambda v: v},
+            full=False,
+            may_skip=False,
+        ),
+    )
 
 
 def _records(name: str) -> Callable[[Any], Any]:
@@ -815,47 +800,24 @@ SECTIONS: tuple[Section, ...] = (
         _text_higuchi,
         headline={"higuchi_dimension": lambda v: v.dimension},
     ),
-    Section(
-        "hurst_dfa",
-        lambda i, s: hurst_dfa(i.p, i.dfa_scales[0], i.dfa_scales[1]),
-        _text_hurst(
-            "Hurst (DFA1)", "hurst_dfa", "hurst_dfa_uncertainty", "windows {lo}..{hi} periods"
-        ),
-        headline={"hurst_dfa": lambda v: v.hurst},
-        json_key="hurst_dfa_fit",
+    *_hurst_sections(
+        "hurst_dfa", hurst_dfa, "dfa_scales", "Hurst (DFA1)", "windows {lo}..{hi} periods", 0
     ),
-    Section(
-        "hurst_dfa_uncertainty",
-        _hurst_uncertainty("hurst_dfa", 0),
-        headline={"hurst_dfa_uncertainty": lambda v: v},
-        full=False,
-        may_skip=False,
-    ),
-    Section(
-        "hurst_rs",
-        lambda i, s: hurst_rs(i.p, i.rs_scales[0], i.rs_scales[1]),
-        _text_hurst(
-            "Hurst (R/S)",
-            "hurst_rs",
-            "hurst_rs_uncertainty",
-            "windows {lo}..{hi}; biased toward 0.5",
-        ),
-        headline={"hurst_rs": lambda v: v.hurst},
-        json_key="hurst_rs_fit",
-    ),
-    Section(
-        "hurst_rs_uncertainty",
-        _hurst_uncertainty("hurst_rs", 1),
-        headline={"hurst_rs_uncertainty": lambda v: v},
-        full=False,
-        may_skip=False,
+    *_hurst_sections(
+        "hurst_rs", hurst_rs, "rs_scales", "Hurst (R/S)", "windows {lo}..{hi}; biased toward 0.5", 1
     ),
     Section(
         "hurst_rs_corrected",
         lambda i, s: hurst_rs(i.p, i.rs_scales[0], i.rs_scales[1], correction="anis-lloyd"),
         _text_hurst_rs_corrected,
     ),
-    Section("dimension_check", _dimension_check, _text_dimension_check, may_skip=False),
+    Section(
+        "dimension_check",
+        _dimension_check,
+        _text_dimension_check,
+        footer=(f"  note: {BIAS_NOTE}",),
+        may_skip=False,
+    ),
     Section(
         "stability",
         lambda i, s: clock_stability(i.p, i.t_ref, tau0_s=i.tau0_s),

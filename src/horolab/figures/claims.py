@@ -630,35 +630,26 @@ CLAIMS: list[Claim] = [
             ),
         ),
     ),
-    Claim(
-        "histogram-q-kt",
-        "lower Q gives a wider period distribution",
-        "qualitative",
-        "simulation",
-        (
-            Part(
-                "min ln σ ratio",
-                width_ordering("Q", ("750", "1500", "3000")),
-                Above(0.0, 0.05),
-                "smallest ln(σ_T(Q)/σ_T(2Q)) over Q = 750, 1500, 3000",
-                needs_seeds=CORRELATED,
+    *(
+        Claim(
+            "histogram-q-kt",
+            f"{change} gives a wider period distribution",
+            "qualitative",
+            "simulation",
+            (
+                Part(
+                    "min ln σ ratio",
+                    width_ordering(var, values),
+                    Above(0.0, 0.05),
+                    f"smallest {ratio} over {var} = {', '.join(sorted(values, key=float))}",
+                    needs_seeds=CORRELATED,
+                ),
             ),
-        ),
-    ),
-    Claim(
-        "histogram-q-kt",
-        "higher kT gives a wider period distribution",
-        "qualitative",
-        "simulation",
-        (
-            Part(
-                "min ln σ ratio",
-                width_ordering("kT", ("1.8", "0.9", "0.45")),
-                Above(0.0, 0.05),
-                "smallest ln(σ_T(2kT)/σ_T(kT)) over kT = 0.45, 0.9, 1.8",
-                needs_seeds=CORRELATED,
-            ),
-        ),
+        )
+        for change, var, values, ratio in (
+            ("lower Q", "Q", ("750", "1500", "3000"), "ln(σ_T(Q)/σ_T(2Q))"),
+            ("higher kT", "kT", ("1.8", "0.9", "0.45"), "ln(σ_T(2kT)/σ_T(kT))"),
+        )
     ),
     Claim(
         "gas-velocities",

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import KIND_SECTIONS, SECTIONS, clock_from_config, section_keys
+from ..config import KIND_SECTIONS, SECTIONS, DottedKey, clock_from_config, section_keys
 from ..errors import HorolabError
 
 #: The key that holds each noise kind's strength (the default free noise parameter).
@@ -30,7 +30,7 @@ DEFAULT_SPAN = 100.0
 
 
 @dataclass(frozen=True)
-class FreeParameter:
+class FreeParameter(DottedKey):
     """One fitted key with its prior range.
 
     Attributes
@@ -44,14 +44,6 @@ class FreeParameter:
     low: float
     high: float
     log: bool
-
-    @property
-    def section(self) -> str:
-        return self.key.split(".", 1)[0]
-
-    @property
-    def name(self) -> str:
-        return self.key.split(".", 1)[1]
 
     def to_internal(self, value: float) -> float:
         """The value on the prior's scale (log or linear)."""

@@ -104,12 +104,23 @@ def _as_samples(samples: Any, positive: bool) -> np.ndarray:
 
 class _Candidate:
     """A candidate distribution as one of :mod:`scipy.stats`'s: ``pdf``, ``logpdf``,
-    ``cdf`` and ``ppf`` are those of :attr:`frozen`; ``sample`` draws from a numpy
-    Generator (its own draws, so that a table made from a seed stays the same)."""
+    ``cdf``, ``ppf`` and ``sample`` are those of :attr:`frozen`, the scipy distribution
+    with the fitted parameters; :meth:`fit` is the maximum-likelihood fit (``_mle``, on
+    impact speeds > 0 where ``on_speeds``)."""
 
     name: ClassVar[str]
     n_params: ClassVar[int]
+    on_speeds: ClassVar[bool]
     kT: float
+
+    @staticmethod
+    def _mle(u: np.ndarray) -> tuple[float, ...]:
+        raise NotImplementedError
+
+    @classmethod
+    def fit(cls, samples: Any) -> Any:
+        """Maximum-likelihood fit to ``samples`` (see the class)."""
+        return cls(*cls._mle(_as_samples(samples, positive=cls.on_speeds)))
 
     @cached_property
     def frozen(self) -> Any:
@@ -133,6 +144,11 @@ class _Candidate:
     def ppf(self, q: Any) -> np.ndarray:
         return self.frozen.ppf(q)
 
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` draws from ``rng`` (scipy draws them as ``rng.normal`` and
+        ``rng.rayleigh`` would, so a table made from a seed is the same)."""
+        return self.frozen.rvs(size=n, random_state=rng)
+
     def to_dict(self) -> dict[str, Any]:
         """The name and the fitted parameters."""
         return {"name": self.name, **{f.name: getattr(self, f.name) for f in fields(self)}}
@@ -140,78 +156,68 @@ class _Candidate:
 
 @dataclass(frozen=True)
 class Gaussian(_Candidate):
-    """Eq. MB's shape with a free centre: ``N(mean, kT)`` (``m = 1``; :data:`scipy.stats.norm`)."""
+    """Eq. MB's shape with a free centre: ``N(mean, kT)`` (``m = 1``; :data:`scipy.stats.norm`).
+
+    MLE: the sample mean and the (biased) variance. Its draws may be negative.
+    """
 
     mean: float
     kT: float
     name: ClassVar[str] = "gaussian"
     n_params: ClassVar[int] = 2
+    on_speeds: ClassVar[bool] = False
 
-    @classmethod
-    def fit(cls, samples: Any) -> Gaussian:
-        """Maximum-likelihood fit: sample mean and (biased) variance."""
-        u = _as_samples(samples, positive=False)
-        return cls(float(np.mean(u)), float(np.var(u)))
+    @staticmethod
+    def _mle(u: np.ndarray) -> tuple[float, ...]:
+        return float(np.mean(u)), float(np.var(u))
 
     @cached_property
     def frozen(self) -> Any:
         return stats.norm(self.mean, self.scale)
 
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` draws (may be negative)."""
-        return rng.normal(self.mean, self.scale, n)
-
 
 @dataclass(frozen=True)
 class MaxwellBoltzmann(_Candidate):
     """Eq. MB of the paper: ``f(v) = sqrt(1 / 2 pi kT) exp(-v^2 / 2 kT)`` (``m = 1``;
-    :data:`scipy.stats.norm` centred on 0)."""
+    :data:`scipy.stats.norm` centred on 0). MLE: ``kT = mean(v^2)``."""
 
     kT: float
     name: ClassVar[str] = "maxwell_boltzmann"
     n_params: ClassVar[int] = 1
+    on_speeds: ClassVar[bool] = False
 
-    @classmethod
-    def fit(cls, samples: Any) -> MaxwellBoltzmann:
-        """Maximum-likelihood fit: ``kT = mean(v^2)``."""
-        v = _as_samples(samples, positive=False)
-        return cls(float(np.mean(v * v)))
+    @staticmethod
+    def _mle(v: np.ndarray) -> tuple[float, ...]:
+        return (float(np.mean(v * v)),)
 
     @cached_property
     def frozen(self) -> Any:
         return stats.norm(0.0, self.scale)
 
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return rng.normal(0.0, self.scale, n)
-
 
 @dataclass(frozen=True)
 class HalfGaussian(_Candidate):
     """Eq. MB folded onto speeds: ``p(u) = sqrt(2 / pi kT) exp(-u^2 / 2 kT)``, ``u > 0``
-    (:data:`scipy.stats.halfnorm`)."""
+    (:data:`scipy.stats.halfnorm`). MLE: ``kT = mean(u^2)``."""
 
     kT: float
     name: ClassVar[str] = "half_gaussian"
     n_params: ClassVar[int] = 1
+    on_speeds: ClassVar[bool] = True
 
-    @classmethod
-    def fit(cls, samples: Any) -> HalfGaussian:
-        """Maximum-likelihood fit: ``kT = mean(u^2)``."""
-        u = _as_samples(samples, positive=True)
-        return cls(float(np.mean(u * u)))
+    @staticmethod
+    def _mle(u: np.ndarray) -> tuple[float, ...]:
+        return (float(np.mean(u * u)),)
 
     @cached_property
     def frozen(self) -> Any:
         return stats.halfnorm(scale=self.scale)
 
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return np.abs(rng.normal(0.0, self.scale, n))
-
 
 @dataclass(frozen=True)
 class FluxMaxwellian(_Candidate):
     """Flux-weighted 1-D Maxwellian (Rayleigh): ``p(u) = (u / kT) exp(-u^2 / 2 kT)``, ``u > 0``
-    (:data:`scipy.stats.rayleigh`).
+    (:data:`scipy.stats.rayleigh`). MLE: ``kT = mean(u^2) / 2``.
 
     The distribution of the impact speeds of a 1-D Maxwell-Boltzmann gas of
     temperature ``kT`` (``m = 1``) on a wall.
@@ -220,19 +226,15 @@ class FluxMaxwellian(_Candidate):
     kT: float
     name: ClassVar[str] = "flux_maxwellian"
     n_params: ClassVar[int] = 1
+    on_speeds: ClassVar[bool] = True
 
-    @classmethod
-    def fit(cls, samples: Any) -> FluxMaxwellian:
-        """Maximum-likelihood fit: ``kT = mean(u^2) / 2``."""
-        u = _as_samples(samples, positive=True)
-        return cls(0.5 * float(np.mean(u * u)))
+    @staticmethod
+    def _mle(u: np.ndarray) -> tuple[float, ...]:
+        return (0.5 * float(np.mean(u * u)),)
 
     @cached_property
     def frozen(self) -> Any:
         return stats.rayleigh(scale=self.scale)
-
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return rng.rayleigh(self.scale, n)
 
 
 @dataclass(frozen=True, eq=False)

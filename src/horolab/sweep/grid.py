@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import SECTIONS, apply_set, clock_from_config, parse_value
+from ..config import SECTIONS, DottedKey, apply_set, clock_from_config, parse_value
 from ..errors import HorolabError
 
 #: At most this many points in one sweep (a typo in a count should not eat the memory).
@@ -39,7 +39,7 @@ _SET_PREFIX = re.compile(r"""^--set (?:'[^']*'|"[^"]*"): """)
 
 
 @dataclass(frozen=True)
-class GridAxis:
+class GridAxis(DottedKey):
     """One grid dimension: a configuration key and the values it takes.
 
     Attributes
@@ -62,14 +62,6 @@ class GridAxis:
     @property
     def label(self) -> str:
         return repr(self.spec) if self.spec else self.key
-
-    @property
-    def section(self) -> str:
-        return self.key.split(".", 1)[0]
-
-    @property
-    def name(self) -> str:
-        return self.key.split(".", 1)[1]
 
     def assignment(self, value: Any) -> str:
         """The ``section.key=value`` text that :func:`~horolab.config.apply_set` reads.
