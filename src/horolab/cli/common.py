@@ -9,6 +9,12 @@ import sys
 from ..presets import preset_names
 
 
+def add_progress_option(p: argparse.ArgumentParser, help: str) -> None:
+    """``--progress/--no-progress``: None (the default) leaves it to whether stderr is a
+    terminal."""
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help=help)
+
+
 def check_plot_path(path: str, force: bool, option: str = "--plot") -> None:
     """A figure file: a format matplotlib writes (by its suffix), and writable now."""
     from pathlib import Path

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..errors import HorolabError
 from ..io import check_output, to_json, write_table
-from .common import check_plot_path
+from .common import add_progress_option, check_plot_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -135,12 +135,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--resume", action="store_true", help="carry on in the --log file, as a new run"
     )
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="show progress bars (default: on a terminal)",
-    )
+    add_progress_option(p, "show progress bars (default: on a terminal)")
     p.set_defaults(func=run)
 
 

@@ -9,7 +9,7 @@ import sys
 from ..io import check_output, to_json, write_table
 from ..seeds import check_seed
 from ..validate import count
-from .common import add_clock_options, command_line, config_from_args
+from .common import add_clock_options, add_progress_option, command_line, config_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,12 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ticks-out", metavar="FILE", help="tick table (time_s, side)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="show a progress bar (default: on a terminal, for long runs)",
-    )
+    add_progress_option(p, "show a progress bar (default: on a terminal, for long runs)")
     p.set_defaults(func=run)
 
 

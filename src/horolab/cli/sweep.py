@@ -10,7 +10,7 @@ from ..errors import HorolabError
 from ..io import to_json
 from ..seeds import check_seed
 from ..validate import count
-from .common import add_clock_options, command_line, config_from_args
+from .common import add_clock_options, add_progress_option, command_line, config_from_args
 
 #: Summary fields the command prints per run.
 SHOWN = ("mean_period_s", "std_period_s", "accuracy_N", "entropy_per_period_J_per_K")
@@ -63,12 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="overwrite --out, and discard an unfinished sweep's journal (start over)",
     )
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="show a progress bar (default: on a terminal)",
-    )
+    add_progress_option(p, "show a progress bar (default: on a terminal)")
     p.set_defaults(func=run)
 
 

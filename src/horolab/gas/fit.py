@@ -133,15 +133,19 @@ class _Candidate:
         return math.sqrt(self.kT)
 
     def pdf(self, u: Any) -> np.ndarray:
+        """The density at ``u``."""
         return self.frozen.pdf(u)
 
     def logpdf(self, u: Any) -> np.ndarray:
+        """The log density at ``u`` (-inf off the support)."""
         return self.frozen.logpdf(u)
 
     def cdf(self, u: Any) -> np.ndarray:
+        """The distribution function at ``u``."""
         return self.frozen.cdf(u)
 
     def ppf(self, q: Any) -> np.ndarray:
+        """The quantile of probability ``q``."""
         return self.frozen.ppf(q)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
