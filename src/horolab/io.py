@@ -43,9 +43,10 @@ def check_writable(path: str | os.PathLike[str], force: bool) -> Path:
 
 
 def check_output(
+    option: str | None,
     path: str | os.PathLike[str],
     force: bool = False,
-    option: str | None = None,
+    *,
     sidecar: bool = False,
 ) -> Path:
     """Check, before the long work, that ``path`` (and its sidecar) can be written.
@@ -53,7 +54,8 @@ def check_output(
     Beyond :func:`check_writable` (new or ``force``, not a folder, folder exists) a
     temporary file is made and removed in the folder, so that a read-only or
     full file system, a missing permission or a name too long fails now, not after
-    the run. ``option`` (``"--out"``) starts the message, which names the path.
+    the run. ``option`` (``"--out"``; the name first, as in :mod:`horolab.validate`)
+    starts the message, which names the path.
     """
     label = f"{option} " if option else ""
     if "\0" in os.fspath(path):
@@ -70,15 +72,20 @@ def check_output(
     parent = p.parent if str(p.parent) else Path(".")
     for name in [p.name, sidecar_path(p).name] if sidecar else [p.name]:
         try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=parent)
+            _probe(parent, f".{name}.")
         except OSError as exc:
             raise HorolabError(f"{label}{p}: cannot write in {parent} ({exc.strerror})") from None
-        os.close(fd)
-        os.unlink(tmp)
     return p
 
 
-def check_output_dir(path: str | os.PathLike[str], option: str | None = None) -> Path:
+def _probe(folder: Path, prefix: str) -> None:
+    """Make and remove a temporary file in ``folder`` (OSError if that fails)."""
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=".tmp", dir=folder)
+    os.close(fd)
+    os.unlink(tmp)
+
+
+def check_output_dir(option: str | None, path: str | os.PathLike[str]) -> Path:
     """Check, before the long work, that folder ``path`` exists or can be made, and that
     files can be written in it (the nearest existing folder above it is probed)."""
     label = f"{option} " if option else ""
@@ -93,11 +100,9 @@ def check_output_dir(path: str | os.PathLike[str], option: str | None = None) ->
             probe = probe.parent
         if not probe.is_dir():
             raise HorolabError(f"{label}{p}: {probe} is a file, so the folder cannot be made")
-        fd, tmp = tempfile.mkstemp(prefix=".horolab-probe.", suffix=".tmp", dir=probe)
+        _probe(probe, ".horolab-probe.")
     except OSError as exc:
         raise HorolabError(f"{label}{p}: cannot write there ({exc.strerror})") from None
-    os.close(fd)
-    os.unlink(tmp)
     return p
 
 

@@ -149,10 +149,10 @@ def _check_plot_dir(path: str, force: bool) -> None:
         raise HorolabError(f"--plot {d}: exists and is not a directory")
     if not d.exists():
         # the folder will be made: its parent must take it
-        check_output(d, force, "--plot")
+        check_output("--plot", d, force)
     else:
         for name in PLOT_FILES.values():
-            check_output(d / name, force, "--plot")
+            check_output("--plot", d / name, force)
 
 
 def _check_args(args: argparse.Namespace) -> None:

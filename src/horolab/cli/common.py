@@ -15,7 +15,7 @@ def add_progress_option(p: argparse.ArgumentParser, help: str) -> None:
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help=help)
 
 
-def check_plot_path(path: str, force: bool, option: str = "--plot") -> None:
+def check_plot_path(option: str, path: str, force: bool) -> None:
     """A figure file: a format matplotlib writes (by its suffix), and writable now."""
     from pathlib import Path
 
@@ -30,7 +30,7 @@ def check_plot_path(path: str, force: bool, option: str = "--plot") -> None:
         raise HorolabError(
             f"{option} {path}: a figure file needs one of the suffixes {', '.join(formats)}"
         )
-    check_output(path, force, option)
+    check_output(option, path, force)
 
 
 def add_clock_options(p: argparse.ArgumentParser) -> None:

@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
     free_parameters(cfg, args.free or None)  # every key and range checked before the work
     if args.out:
-        check_output(args.out, args.force, "--out")
+        check_output("--out", args.out, args.force)
     if args.plot:
         from ..fit.plot import check_plot_dir
 

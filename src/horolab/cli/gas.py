@@ -90,11 +90,11 @@ def run(args: argparse.Namespace) -> int:
     if args.min_wall_hits is not None:
         count("--min-wall-hits", args.min_wall_hits, 0, MAX_WALL_HITS)
     if args.out:
-        check_output(args.out, args.force, "--out", sidecar=True)
+        check_output("--out", args.out, args.force, sidecar=True)
     if args.plot:
         if not args.plot.lower().endswith(".png"):
             raise HorolabError(f"--plot {args.plot}: must be a .png file")
-        check_output(args.plot, args.force, "--plot")
+        check_output("--plot", args.plot, args.force)
 
     result = simulate_gas(params, seed, min_wall_hits=args.min_wall_hits)
     speeds = result.escapement_speeds()

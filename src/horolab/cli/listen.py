@@ -274,9 +274,9 @@ def run(args: argparse.Namespace) -> int:
         raise HorolabError(f"--update-s {args.update_s} must be a number of seconds >= 2")
     for option, path in (("--out", args.out), ("--periods-out", args.periods_out)):
         if path:
-            check_output(path, args.force, option, sidecar=True)
+            check_output(option, path, args.force, sidecar=True)
     if args.plot:
-        check_plot_path(args.plot, args.force)
+        check_plot_path("--plot", args.plot, args.force)
     if args.method == "paper":
         settings = PaperSettings(threshold=args.threshold)
     else:

@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     notice()  # a line while a kernel compiles (a first run), on a terminal
 
     check_seed("--seed", args.seed)
-    check_output_dir(args.out, "--out")
+    check_output_dir("--out", args.out)
     if args.workers is not None:
         import numba
 

@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     check_seed("--seed", args.seed)
     for option, path in (("--out", args.out), ("--ticks-out", args.ticks_out)):
         if path:
-            check_output(path, args.force, option, sidecar=True)
+            check_output(option, path, args.force, sidecar=True)
     result = simulate(clock, periods=args.periods, seed=args.seed, progress=args.progress)
     meta = result.metadata(command_line())
     if args.out:

@@ -198,9 +198,9 @@ def run(args: argparse.Namespace) -> int:
     from .common import command_line
 
     audio_format(args.out, args.subtype)
-    check_output(args.out, args.force, "OUT", sidecar=True)
+    check_output("OUT", args.out, args.force, sidecar=True)
     if args.truth_out:
-        check_output(args.truth_out, args.force, "--truth-out")
+        check_output("--truth-out", args.truth_out, args.force)
     check_seed("--seed", args.seed)
     if args.time_offset is not None:
         number("--time-offset", args.time_offset)

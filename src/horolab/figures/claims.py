@@ -787,21 +787,19 @@ CLAIMS: list[Claim] = [
         "< 1.5",
         "simulation",
         (
-            Part(
-                "D MB",
-                dimension("Maxwell–Boltzmann"),
-                Below(1.5, 0.05),
-                "converged D of the MB model",
-                fmt=".3f",
-                needs_seeds="window spread is not a standard error",
-            ),
-            Part(
-                "D Gaussian",
-                dimension("Gaussian"),
-                Below(1.5, 0.05),
-                "converged D with Gaussian noise",
-                fmt=".3f",
-                needs_seeds="window spread is not a standard error",
+            *(
+                Part(
+                    label,
+                    dimension(model),
+                    Below(1.5, 0.05),
+                    what,
+                    fmt=".3f",
+                    needs_seeds="window spread is not a standard error",
+                )
+                for label, model, what in (
+                    ("D MB", "Maxwell–Boltzmann", "converged D of the MB model"),
+                    ("D Gaussian", "Gaussian", "converged D with Gaussian noise"),
+                )
             ),
             Part(
                 "D measured",

@@ -22,10 +22,10 @@ PLOT_FILES = {
 
 def check_plot_dir(path: str | os.PathLike[str], force: bool) -> Path:
     """Fail before the fit, not after it, if the plots could not be written."""
-    d = check_output_dir(path, "--plot")
+    d = check_output_dir("--plot", path)
     if d.is_dir():
         for name in PLOT_FILES.values():
-            check_output(d / name, force, "--plot")
+            check_output("--plot", d / name, force)
     return d
 
 

@@ -248,7 +248,7 @@ def check_outputs(out: str | os.PathLike[str], force: bool) -> Path:
     p = Path(out)
     if p.suffix.lower() != ".parquet":
         raise HorolabError(f"--out {p}: the sweep table is Parquet; name it FILE.parquet")
-    check_output(p, force, "--out", sidecar=True)
+    check_output("--out", p, force, sidecar=True)
     return p
 
 
