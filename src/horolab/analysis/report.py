@@ -523,45 +523,6 @@ def _text_tails(t: TailExcess, r: AnalysisReport) -> list[str]:
     return lines
 
 
-def _text_autocorrelation(a: Autocorrelation, r: AnalysisReport) -> list[str]:
-    return [f"  lag-1 correlation  {a.lag1:.3f} (independent: |r| < {a.white_noise_band:.3f})"]
-
-
-def _text_accuracy(a: Accuracy, r: AnalysisReport) -> list[str]:
-    return [
-        f"  N = (T/sigma)^2    {_fmt(a.accuracy_N, '.6g')} ± {_fmt(a.accuracy_N_stderr, '.2g')}"
-    ]
-
-
-def _text_adev_accuracy(a: AdevAccuracy, r: AnalysisReport) -> list[str]:
-    return [
-        f"  1/ADEV^2(tau0)     {_fmt(a.accuracy_from_adev, '.6g')} "
-        f"(ratio to N {_fmt(a.ratio_to_accuracy_N, '.3f')})"
-    ]
-
-
-def _text_accumulated_error(ae: AccumulatedError, r: AnalysisReport) -> list[str]:
-    return [
-        f"  var(sum of n)      grows as n^{ae.growth_exponent:.3f} "
-        f"(1 if independent); at n = {ae.n_periods[-1]}: {ae.ratio[-1]:.3g} x n sigma^2"
-    ]
-
-
-def _text_rate(v: Rate, r: AnalysisReport) -> list[str]:
-    return [
-        f"  rate               {_fmt(v.rate_s_per_day, '.4g')} "
-        f"± {_fmt(v.rate_stderr_s_per_day, '.2g')} s/day "
-        f"against T_R = {v.reference_period_s:.9g} s (+ = gains)"
-    ]
-
-
-def _text_total_error(te: TotalError, r: AnalysisReport) -> list[str]:
-    return [
-        f"  total error E_T    final {_fmt(te.final_error_s, '.4g', ' s')}, "
-        f"max |E_T| {_fmt(te.max_abs_error_s, '.4g', ' s')}"
-    ]
-
-
 def _text_entropy(e: EntropyBudget, r: AnalysisReport) -> list[str]:
     return [
         "",
@@ -578,21 +539,6 @@ def _text_entropy(e: EntropyBudget, r: AnalysisReport) -> list[str]:
     ]
 
 
-def _text_box_counting(b: BoxCounting, r: AnalysisReport) -> list[str]:
-    return [
-        f"  box counting       D = {b.dimension:.3f} ({b.cover}, k = {b.k_min}..{b.k_max}, "
-        f"2^k boxes per side)"
-    ]
-
-
-def _text_box_counting_points(b: BoxCounting, r: AnalysisReport) -> list[str]:
-    return [f"    with {b.cover:<13s}D = {b.dimension:.3f} (k = {b.k_min}..{b.k_max})"]
-
-
-def _text_higuchi(h: HiguchiDimension, r: AnalysisReport) -> list[str]:
-    return [f"  Higuchi            D = {h.dimension:.3f} (k = {h.k_min}..{h.k_max})"]
-
-
 def _text_hurst(label: str, uncertainty: str, windows: str) -> Callable:
     def text(h: HurstEstimate, r: AnalysisReport) -> list[str]:
         return [
@@ -601,10 +547,6 @@ def _text_hurst(label: str, uncertainty: str, windows: str) -> Callable:
         ]
 
     return text
-
-
-def _text_hurst_rs_corrected(h: HurstEstimate, r: AnalysisReport) -> list[str]:
-    return [f"  Hurst (R/S, Anis-Lloyd corrected) H = {h.hurst:.3f}"]
 
 
 def _text_dimension_check(c: DimensionCheck, r: AnalysisReport) -> list[str]:
@@ -732,23 +674,49 @@ SECTIONS: tuple[Section, ...] = (
     ),
     Section("histogram", lambda i, s: period_histogram(i.p, i.bins)),
     Section("tails", lambda i, s: tail_excess(i.p), _text_tails),
-    Section("autocorrelation", lambda i, s: autocorrelation(i.p), _text_autocorrelation),
+    Section(
+        "autocorrelation",
+        lambda i, s: autocorrelation(i.p),
+        lambda a, r: [
+            f"  lag-1 correlation  {a.lag1:.3f} (independent: |r| < {a.white_noise_band:.3f})"
+        ],
+    ),
     Section(
         "accuracy",
         lambda i, s: accuracy(i.p),
-        _text_accuracy,
+        lambda a, r: [
+            f"  N = (T/sigma)^2    {_fmt(a.accuracy_N, '.6g')} ± {_fmt(a.accuracy_N_stderr, '.2g')}"
+        ],
         headline={
             "accuracy_N": lambda v: v.accuracy_N,
             "accuracy_N_stderr": lambda v: v.accuracy_N_stderr,
         },
         heading="Accuracy",
     ),
-    Section("adev_accuracy", _adev_accuracy, _text_adev_accuracy),
-    Section("accumulated_error", lambda i, s: accumulated_error(i.p), _text_accumulated_error),
+    Section(
+        "adev_accuracy",
+        _adev_accuracy,
+        lambda a, r: [
+            f"  1/ADEV^2(tau0)     {_fmt(a.accuracy_from_adev, '.6g')} "
+            f"(ratio to N {_fmt(a.ratio_to_accuracy_N, '.3f')})"
+        ],
+    ),
+    Section(
+        "accumulated_error",
+        lambda i, s: accumulated_error(i.p),
+        lambda ae, r: [
+            f"  var(sum of n)      grows as n^{ae.growth_exponent:.3f} "
+            f"(1 if independent); at n = {ae.n_periods[-1]}: {ae.ratio[-1]:.3g} x n sigma^2"
+        ],
+    ),
     Section(
         "rate",
         lambda i, s: rate(i.p, i.t_ref),
-        _text_rate,
+        lambda v, r: [
+            f"  rate               {_fmt(v.rate_s_per_day, '.4g')} "
+            f"± {_fmt(v.rate_stderr_s_per_day, '.2g')} s/day "
+            f"against T_R = {v.reference_period_s:.9g} s (+ = gains)"
+        ],
         headline={
             "rate_s_per_day": lambda v: v.rate_s_per_day,
             "rate_stderr_s_per_day": lambda v: v.rate_stderr_s_per_day,
@@ -757,7 +725,10 @@ SECTIONS: tuple[Section, ...] = (
     Section(
         "total_error",
         lambda i, s: total_error(i.p, i.t_ref, start_s=i.start_s),
-        _text_total_error,
+        lambda te, r: [
+            f"  total error E_T    final {_fmt(te.final_error_s, '.4g', ' s')}, "
+            f"max |E_T| {_fmt(te.max_abs_error_s, '.4g', ' s')}"
+        ],
         may_skip=False,
     ),
     Section(
@@ -775,7 +746,10 @@ SECTIONS: tuple[Section, ...] = (
             i.box_k_max,
             cover=i.box_cover,
         ),
-        _text_box_counting,
+        lambda b, r: [
+            f"  box counting       D = {b.dimension:.3f} ({b.cover}, k = {b.k_min}..{b.k_max}, "
+            f"2^k boxes per side)"
+        ],
         headline={
             "box_dimension": lambda v: v.dimension,
             "box_dimension_k_range": lambda v: [v.k_min, v.k_max],
@@ -783,7 +757,11 @@ SECTIONS: tuple[Section, ...] = (
         },
         heading="Fractal dimension of E_T(t) and memory",
     ),
-    Section("box_counting_points", _other_cover, _text_box_counting_points),
+    Section(
+        "box_counting_points",
+        _other_cover,
+        lambda b, r: [f"    with {b.cover:<13s}D = {b.dimension:.3f} (k = {b.k_min}..{b.k_max})"],
+    ),
     Section(
         "dimension_vs_length",
         lambda i, s: dimension_vs_length(
@@ -797,7 +775,7 @@ SECTIONS: tuple[Section, ...] = (
     Section(
         "higuchi",
         lambda i, s: higuchi_dimension(s["total_error"].error_s, k_max=i.higuchi_k_max),
-        _text_higuchi,
+        lambda h, r: [f"  Higuchi            D = {h.dimension:.3f} (k = {h.k_min}..{h.k_max})"],
         headline={"higuchi_dimension": lambda v: v.dimension},
     ),
     *_hurst_sections(
@@ -809,7 +787,7 @@ SECTIONS: tuple[Section, ...] = (
     Section(
         "hurst_rs_corrected",
         lambda i, s: hurst_rs(i.p, i.rs_scales[0], i.rs_scales[1], correction="anis-lloyd"),
-        _text_hurst_rs_corrected,
+        lambda h, r: [f"  Hurst (R/S, Anis-Lloyd corrected) H = {h.hurst:.3f}"],
     ),
     Section(
         "dimension_check",
