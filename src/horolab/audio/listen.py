@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import HorolabError
+from ..results import Result
 from .beats import (
     BeatSummary,
     BeatTable,
@@ -40,7 +41,7 @@ METHODS = ("robust", "paper")
 
 
 @dataclass(frozen=True)
-class ListenResult:
+class ListenResult(Result):
     """A measured clock.
 
     Attributes
@@ -93,7 +94,7 @@ class ListenResult:
 
     def metadata(self, command: str | None = None) -> dict[str, Any]:
         """Everything about how the tables were made, for their JSON sidecars."""
-        from .. import __version__
+        from .._version import __version__
 
         meta: dict[str, Any] = {
             "horolab_version": __version__,

@@ -7,8 +7,9 @@ import math
 import sys
 
 from ..io import check_output, to_json, write_table
+from ..seeds import check_seed
 from ..validate import count
-from .common import add_clock_options, check_seed, command_line, config_from_args
+from .common import add_clock_options, add_progress_option, command_line, config_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,12 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ticks-out", metavar="FILE", help="tick table (time_s, side)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="show a progress bar (default: on a terminal, for long runs)",
-    )
+    add_progress_option(p, "show a progress bar (default: on a terminal, for long runs)")
     p.set_defaults(func=run)
 
 
@@ -44,10 +40,10 @@ def run(args: argparse.Namespace) -> int:
     clock = clock_from_config(cfg)
     periods = count("--periods", args.periods, 2)
     check_run_size(clock, periods, "--periods")
-    check_seed(args.seed)
+    check_seed("--seed", args.seed)
     for option, path in (("--out", args.out), ("--ticks-out", args.ticks_out)):
         if path:
-            check_output(path, args.force, option, sidecar=True)
+            check_output(option, path, args.force, sidecar=True)
     result = simulate(clock, periods=args.periods, seed=args.seed, progress=args.progress)
     meta = result.metadata(command_line())
     if args.out:

@@ -53,7 +53,7 @@ automatic window, :func:`integrated_time`) gives an effective sample size
 ``n_eff``, an approximate correction for the correlation. Prefer it when judging
 one run.
 
-What the paper's gas gives (measured; see the tests and the report of issue 6).
+What the paper's gas gives (measured; see tests/test_gas_fit.py).
 The wall hits are exactly the flux-weighted gas velocities (``<u> = <v^2>/<|v|>``
 and ``<u^2> = <|v|^3>/<|v|>`` to 0.1 %). But the gas itself is not quite
 Maxwellian: its velocities have kurtosis ~2.7 instead of 3 (lighter tails),
@@ -72,13 +72,15 @@ the half-Gaussian).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
-from scipy import special, stats
+from scipy import stats
 
 from ..errors import HorolabError
+from ..results import Result, internal
 
 #: Candidates for the impact speeds at a wall, in the order they are reported.
 WALL_CANDIDATES = ("gaussian", "flux_maxwellian", "half_gaussian")
@@ -100,123 +102,126 @@ def _as_samples(samples: Any, positive: bool) -> np.ndarray:
     return u
 
 
+class _Candidate:
+    """A candidate distribution as one of :mod:`scipy.stats`'s: ``pdf``, ``logpdf``,
+    ``cdf``, ``ppf`` and ``sample`` are those of :attr:`frozen`, the scipy distribution
+    with the fitted parameters; :meth:`fit` is the maximum-likelihood fit (``_mle``, on
+    impact speeds > 0 where ``on_speeds``)."""
+
+    name: ClassVar[str]
+    n_params: ClassVar[int]
+    on_speeds: ClassVar[bool]
+    kT: float
+
+    @staticmethod
+    def _mle(u: np.ndarray) -> tuple[float, ...]:
+        raise NotImplementedError
+
+    @classmethod
+    def fit(cls, samples: Any) -> Any:
+        """Maximum-likelihood fit to ``samples`` (see the class)."""
+        return cls(*cls._mle(_as_samples(samples, positive=cls.on_speeds)))
+
+    @cached_property
+    def frozen(self) -> Any:
+        """The :mod:`scipy.stats` distribution with the fitted parameters."""
+        raise NotImplementedError
+
+    @property
+    def scale(self) -> float:
+        """``sqrt(kT)`` (``m = 1``), the scale of the distribution."""
+        return math.sqrt(self.kT)
+
+    def pdf(self, u: Any) -> np.ndarray:
+        """The density at ``u``."""
+        return self.frozen.pdf(u)
+
+    def logpdf(self, u: Any) -> np.ndarray:
+        """The log density at ``u`` (-inf off the support)."""
+        return self.frozen.logpdf(u)
+
+    def cdf(self, u: Any) -> np.ndarray:
+        """The distribution function at ``u``."""
+        return self.frozen.cdf(u)
+
+    def ppf(self, q: Any) -> np.ndarray:
+        """The quantile of probability ``q``."""
+        return self.frozen.ppf(q)
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` draws from ``rng`` (scipy draws them as ``rng.normal`` and
+        ``rng.rayleigh`` would, so a table made from a seed is the same)."""
+        return self.frozen.rvs(size=n, random_state=rng)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The name and the fitted parameters."""
+        return {"name": self.name, **{f.name: getattr(self, f.name) for f in fields(self)}}
+
+
 @dataclass(frozen=True)
-class Gaussian:
-    """Eq. MB's shape with a free centre: ``N(mean, kT)`` (``m = 1``)."""
+class Gaussian(_Candidate):
+    """Eq. MB's shape with a free centre: ``N(mean, kT)`` (``m = 1``; :data:`scipy.stats.norm`).
+
+    MLE: the sample mean and the (biased) variance. Its draws may be negative.
+    """
 
     mean: float
     kT: float
     name: ClassVar[str] = "gaussian"
     n_params: ClassVar[int] = 2
+    on_speeds: ClassVar[bool] = False
 
-    @classmethod
-    def fit(cls, samples: Any) -> Gaussian:
-        """Maximum-likelihood fit: sample mean and (biased) variance."""
-        u = _as_samples(samples, positive=False)
-        return cls(float(np.mean(u)), float(np.var(u)))
+    @staticmethod
+    def _mle(u: np.ndarray) -> tuple[float, ...]:
+        return float(np.mean(u)), float(np.var(u))
 
-    @property
-    def scale(self) -> float:
-        return math.sqrt(self.kT)
-
-    def pdf(self, u: Any) -> np.ndarray:
-        return stats.norm.pdf(u, self.mean, self.scale)
-
-    def logpdf(self, u: Any) -> np.ndarray:
-        return stats.norm.logpdf(u, self.mean, self.scale)
-
-    def cdf(self, u: Any) -> np.ndarray:
-        return stats.norm.cdf(u, self.mean, self.scale)
-
-    def ppf(self, q: Any) -> np.ndarray:
-        return stats.norm.ppf(q, self.mean, self.scale)
-
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` draws (may be negative)."""
-        return rng.normal(self.mean, self.scale, n)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "mean": self.mean, "kT": self.kT}
+    @cached_property
+    def frozen(self) -> Any:
+        return stats.norm(self.mean, self.scale)
 
 
 @dataclass(frozen=True)
-class MaxwellBoltzmann:
-    """Eq. MB of the paper: ``f(v) = sqrt(1 / 2 pi kT) exp(-v^2 / 2 kT)`` (``m = 1``)."""
+class MaxwellBoltzmann(_Candidate):
+    """Eq. MB of the paper: ``f(v) = sqrt(1 / 2 pi kT) exp(-v^2 / 2 kT)`` (``m = 1``;
+    :data:`scipy.stats.norm` centred on 0). MLE: ``kT = mean(v^2)``."""
 
     kT: float
     name: ClassVar[str] = "maxwell_boltzmann"
     n_params: ClassVar[int] = 1
+    on_speeds: ClassVar[bool] = False
 
-    @classmethod
-    def fit(cls, samples: Any) -> MaxwellBoltzmann:
-        """Maximum-likelihood fit: ``kT = mean(v^2)``."""
-        v = _as_samples(samples, positive=False)
-        return cls(float(np.mean(v * v)))
+    @staticmethod
+    def _mle(v: np.ndarray) -> tuple[float, ...]:
+        return (float(np.mean(v * v)),)
 
-    @property
-    def scale(self) -> float:
-        return math.sqrt(self.kT)
-
-    def pdf(self, v: Any) -> np.ndarray:
-        return stats.norm.pdf(v, 0.0, self.scale)
-
-    def logpdf(self, v: Any) -> np.ndarray:
-        return stats.norm.logpdf(v, 0.0, self.scale)
-
-    def cdf(self, v: Any) -> np.ndarray:
-        return stats.norm.cdf(v, 0.0, self.scale)
-
-    def ppf(self, q: Any) -> np.ndarray:
-        return stats.norm.ppf(q, 0.0, self.scale)
-
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return rng.normal(0.0, self.scale, n)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "kT": self.kT}
+    @cached_property
+    def frozen(self) -> Any:
+        return stats.norm(0.0, self.scale)
 
 
 @dataclass(frozen=True)
-class HalfGaussian:
-    """Eq. MB folded onto speeds: ``p(u) = sqrt(2 / pi kT) exp(-u^2 / 2 kT)``, ``u > 0``."""
+class HalfGaussian(_Candidate):
+    """Eq. MB folded onto speeds: ``p(u) = sqrt(2 / pi kT) exp(-u^2 / 2 kT)``, ``u > 0``
+    (:data:`scipy.stats.halfnorm`). MLE: ``kT = mean(u^2)``."""
 
     kT: float
     name: ClassVar[str] = "half_gaussian"
     n_params: ClassVar[int] = 1
+    on_speeds: ClassVar[bool] = True
 
-    @classmethod
-    def fit(cls, samples: Any) -> HalfGaussian:
-        """Maximum-likelihood fit: ``kT = mean(u^2)``."""
-        u = _as_samples(samples, positive=True)
-        return cls(float(np.mean(u * u)))
+    @staticmethod
+    def _mle(u: np.ndarray) -> tuple[float, ...]:
+        return (float(np.mean(u * u)),)
 
-    def pdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        out = math.sqrt(2.0 / (math.pi * self.kT)) * np.exp(-(u * u) / (2.0 * self.kT))
-        return np.where(u >= 0, out, 0.0)
-
-    def logpdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        out = 0.5 * math.log(2.0 / (math.pi * self.kT)) - (u * u) / (2.0 * self.kT)
-        return np.where(u >= 0, out, -np.inf)
-
-    def cdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.where(u > 0, special.erf(np.maximum(u, 0) / math.sqrt(2.0 * self.kT)), 0.0)
-
-    def ppf(self, q: Any) -> np.ndarray:
-        return math.sqrt(2.0 * self.kT) * special.erfinv(np.asarray(q, dtype=float))
-
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return np.abs(rng.normal(0.0, math.sqrt(self.kT), n))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "kT": self.kT}
+    @cached_property
+    def frozen(self) -> Any:
+        return stats.halfnorm(scale=self.scale)
 
 
 @dataclass(frozen=True)
-class FluxMaxwellian:
-    """Flux-weighted 1-D Maxwellian (Rayleigh): ``p(u) = (u / kT) exp(-u^2 / 2 kT)``, ``u > 0``.
+class FluxMaxwellian(_Candidate):
+    """Flux-weighted 1-D Maxwellian (Rayleigh): ``p(u) = (u / kT) exp(-u^2 / 2 kT)``, ``u > 0``
+    (:data:`scipy.stats.rayleigh`). MLE: ``kT = mean(u^2) / 2``.
 
     The distribution of the impact speeds of a 1-D Maxwell-Boltzmann gas of
     temperature ``kT`` (``m = 1``) on a wall.
@@ -225,35 +230,15 @@ class FluxMaxwellian:
     kT: float
     name: ClassVar[str] = "flux_maxwellian"
     n_params: ClassVar[int] = 1
+    on_speeds: ClassVar[bool] = True
 
-    @classmethod
-    def fit(cls, samples: Any) -> FluxMaxwellian:
-        """Maximum-likelihood fit: ``kT = mean(u^2) / 2``."""
-        u = _as_samples(samples, positive=True)
-        return cls(0.5 * float(np.mean(u * u)))
+    @staticmethod
+    def _mle(u: np.ndarray) -> tuple[float, ...]:
+        return (0.5 * float(np.mean(u * u)),)
 
-    def pdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.where(u >= 0, u / self.kT * np.exp(-(u * u) / (2.0 * self.kT)), 0.0)
-
-    def logpdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        with np.errstate(divide="ignore"):
-            out = np.log(np.maximum(u, 0.0) / self.kT) - (u * u) / (2.0 * self.kT)
-        return np.where(u > 0, out, -np.inf)
-
-    def cdf(self, u: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.where(u > 0, -np.expm1(-(u * u) / (2.0 * self.kT)), 0.0)
-
-    def ppf(self, q: Any) -> np.ndarray:
-        return np.sqrt(-2.0 * self.kT * np.log1p(-np.asarray(q, dtype=float)))
-
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return rng.rayleigh(math.sqrt(self.kT), n)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "kT": self.kT}
+    @cached_property
+    def frozen(self) -> Any:
+        return stats.rayleigh(scale=self.scale)
 
 
 @dataclass(frozen=True, eq=False)
@@ -332,7 +317,7 @@ def integrated_time(samples: Any, c: float = 10.0) -> float:
 
 
 @dataclass(frozen=True)
-class GoodnessOfFit:
+class GoodnessOfFit(Result):
     """One candidate fitted to the samples, and how well it fits.
 
     Attributes
@@ -359,7 +344,7 @@ class GoodnessOfFit:
     """
 
     name: str
-    distribution: Any
+    distribution: Any = internal()
     n: int
     log_likelihood: float
     aic: float
@@ -373,13 +358,12 @@ class GoodnessOfFit:
     chi2_bins: int
 
     def to_dict(self) -> dict[str, Any]:
-        d = {k: v for k, v in self.__dict__.items() if k != "distribution"}
-        d["params"] = self.distribution.to_dict()
-        return d
+        """The statistics, and the fitted distribution's parameters as ``params``."""
+        return {**super().to_dict(), "params": self.distribution.to_dict()}
 
 
 @dataclass(frozen=True, eq=False)
-class FitReport:
+class FitReport(Result):
     """All candidates fitted to one set of samples.
 
     Attributes
@@ -415,16 +399,6 @@ class FitReport:
         if name not in self.fits:
             raise HorolabError(f"candidate {name!r}: must be one of {', '.join(self.fits)}")
         return self.fits[name].distribution
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "n": self.n,
-            "integrated_time": self.integrated_time,
-            "n_eff": self.n_eff,
-            "n_boot": self.n_boot,
-            "best_fit": self.best_fit,
-            "fits": {k: v.to_dict() for k, v in self.fits.items()},
-        }
 
 
 def _chi2(u: np.ndarray, dist, n_params: int) -> tuple[float, int, float, int]:
