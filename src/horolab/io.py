@@ -12,7 +12,8 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -42,9 +43,10 @@ def check_writable(path: str | os.PathLike[str], force: bool) -> Path:
 
 
 def check_output(
+    option: str | None,
     path: str | os.PathLike[str],
     force: bool = False,
-    option: str | None = None,
+    *,
     sidecar: bool = False,
 ) -> Path:
     """Check, before the long work, that ``path`` (and its sidecar) can be written.
@@ -52,7 +54,8 @@ def check_output(
     Beyond :func:`check_writable` (new or ``force``, not a folder, folder exists) a
     temporary file is made and removed in the folder, so that a read-only or
     full file system, a missing permission or a name too long fails now, not after
-    the run. ``option`` (``"--out"``) starts the message, which names the path.
+    the run. ``option`` (``"--out"``; the name first, as in :mod:`horolab.validate`)
+    starts the message, which names the path.
     """
     label = f"{option} " if option else ""
     if "\0" in os.fspath(path):
@@ -69,15 +72,20 @@ def check_output(
     parent = p.parent if str(p.parent) else Path(".")
     for name in [p.name, sidecar_path(p).name] if sidecar else [p.name]:
         try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=parent)
+            _probe(parent, f".{name}.")
         except OSError as exc:
             raise HorolabError(f"{label}{p}: cannot write in {parent} ({exc.strerror})") from None
-        os.close(fd)
-        os.unlink(tmp)
     return p
 
 
-def check_output_dir(path: str | os.PathLike[str], option: str | None = None) -> Path:
+def _probe(folder: Path, prefix: str) -> None:
+    """Make and remove a temporary file in ``folder`` (OSError if that fails)."""
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=".tmp", dir=folder)
+    os.close(fd)
+    os.unlink(tmp)
+
+
+def check_output_dir(option: str | None, path: str | os.PathLike[str]) -> Path:
     """Check, before the long work, that folder ``path`` exists or can be made, and that
     files can be written in it (the nearest existing folder above it is probed)."""
     label = f"{option} " if option else ""
@@ -92,11 +100,9 @@ def check_output_dir(path: str | os.PathLike[str], option: str | None = None) ->
             probe = probe.parent
         if not probe.is_dir():
             raise HorolabError(f"{label}{p}: {probe} is a file, so the folder cannot be made")
-        fd, tmp = tempfile.mkstemp(prefix=".horolab-probe.", suffix=".tmp", dir=probe)
+        _probe(probe, ".horolab-probe.")
     except OSError as exc:
         raise HorolabError(f"{label}{p}: cannot write there ({exc.strerror})") from None
-    os.close(fd)
-    os.unlink(tmp)
     return p
 
 
@@ -106,21 +112,42 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, force: bool = False) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file, then rename)."""
-    p = check_writable(path, force)
+@contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """A temporary file beside ``path`` for a writer to fill; on leaving the block it is
+    flushed to disk and renamed onto ``path`` (readers see the old file or the whole new
+    one, never a part), or removed if the block raised.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write (already checked with :func:`check_writable`).
+
+    Yields
+    ------
+    pathlib.Path
+        The temporary file (created empty, with the mode a new file gets).
+    """
+    p = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-    os.chmod(tmp, _umask_mode())
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
+        os.chmod(tmp, _umask_mode())  # mkstemp makes it private; use the usual mode
+        yield Path(tmp)
+        with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, p)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, force: bool = False) -> Path:
+    """Write ``data`` to ``path`` atomically (:func:`atomic_path`)."""
+    p = check_writable(path, force)
+    with atomic_path(p) as tmp:
+        tmp.write_bytes(data)
     return p
 
 
@@ -185,16 +212,8 @@ def write_table(
         import pyarrow.parquet as pq
 
         table = pa.table({n: a for n, a in zip(names, arrays, strict=True)})
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-        os.close(fd)
-        os.chmod(tmp, _umask_mode())
-        try:
-            pq.write_table(table, tmp)
-            os.replace(tmp, p)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with atomic_path(p) as tmp:
+            pq.write_table(table, str(tmp))
     else:
         lines = [",".join(names)]
         n = lengths.pop() if lengths else 0

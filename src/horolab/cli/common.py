@@ -7,19 +7,15 @@ import shlex
 import sys
 
 from ..presets import preset_names
-from ..validate import integer
-
-#: Largest seed a command accepts: seeds are recorded in int64 columns (a fresh seed
-#: is 63 random bits, :func:`horolab.seeds.seed_sequence`).
-MAX_SEED = 2**63 - 1
 
 
-def check_seed(seed: int | None, option: str = "--seed") -> int | None:
-    """A ``--seed``: None (fresh) or an integer in [0, 2**63)."""
-    return None if seed is None else integer(option, seed, 0, MAX_SEED)
+def add_progress_option(p: argparse.ArgumentParser, help: str) -> None:
+    """``--progress/--no-progress``: None (the default) leaves it to whether stderr is a
+    terminal."""
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help=help)
 
 
-def check_plot_path(path: str, force: bool, option: str = "--plot") -> None:
+def check_plot_path(option: str, path: str, force: bool) -> None:
     """A figure file: a format matplotlib writes (by its suffix), and writable now."""
     from pathlib import Path
 
@@ -34,7 +30,7 @@ def check_plot_path(path: str, force: bool, option: str = "--plot") -> None:
         raise HorolabError(
             f"{option} {path}: a figure file needs one of the suffixes {', '.join(formats)}"
         )
-    check_output(path, force, option)
+    check_output(option, path, force)
 
 
 def add_clock_options(p: argparse.ArgumentParser) -> None:

@@ -47,7 +47,7 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 from ..errors import HorolabError
-from ..validate import size_within
+from ..validate import choice, in_range, integer, non_negative, positive, size_within
 
 #: Default number of steps: about 3*10^4 particle-particle collisions with the
 #: paper's parameters (N = 10, d = 0.01, eps = 0.999, dt = 0.01, kick sd 0.01).
@@ -61,6 +61,10 @@ MAX_PARTICLES = 100_000
 #: Most escapement-wall hits a run may be asked to wait for (``min_wall_hits``): at
 #: about one hit per 30 steps, 3·10⁸ steps.
 MAX_WALL_HITS = 10_000_000
+
+#: The most a step may move a particle at the typical speed, as a fraction of the mean
+#: gap between neighbours (the paper's gas moves 0.09 of it).
+MAX_STEP_GAP_FRACTION = 0.5
 
 #: Kick distributions the model knows.
 KICKS = ("normal", "uniform")
@@ -110,8 +114,8 @@ class GasParams:
     initial_kT: float = 0.0
 
     def __post_init__(self) -> None:
-        _check_int("n_particles", self.n_particles, 1)
-        _check_int("steps", self.steps, 1)
+        integer("n_particles", self.n_particles, 1, whole_floats=False)
+        integer("steps", self.steps, 1, whole_floats=False)
         if self.n_particles > MAX_PARTICLES:
             raise HorolabError(f"n_particles = {self.n_particles}: must be <= {MAX_PARTICLES}")
         size_within(
@@ -122,26 +126,35 @@ class GasParams:
             "the limit is about 3 minutes at the measured 6e6 steps/s",
         )
         for name in ("diameter", "length", "dt"):
-            value = getattr(self, name)
-            _check_real(name, value)
-            if not value > 0:
-                raise HorolabError(f"{name} = {value!r}: must be > 0")
+            positive(name, getattr(self, name))
         for name in ("restitution", "wall_restitution"):
-            value = getattr(self, name)
-            _check_real(name, value)
-            if not 0 < value <= 1:
-                raise HorolabError(f"{name} = {value!r}: must be in (0, 1]")
+            in_range(name, getattr(self, name), 0.0, 1.0, lo_open=True)
         for name in ("kick_sd", "initial_kT"):
-            value = getattr(self, name)
-            _check_real(name, value)
-            if not value >= 0:
-                raise HorolabError(f"{name} = {value!r}: must be >= 0")
-        if self.kick not in KICKS:
-            raise HorolabError(f"kick = {self.kick!r}: must be one of {', '.join(KICKS)}")
+            non_negative(name, getattr(self, name))
+        choice("kick", self.kick, KICKS)
         if not self.n_particles * self.diameter < self.length:
             raise HorolabError(
                 f"{self.n_particles} particles of diameter {self.diameter} do not fit "
                 f"between walls {self.length} apart: need n_particles * diameter < length"
+            )
+        self._check_step_resolves_contacts()
+
+    def _check_step_resolves_contacts(self) -> None:
+        """A step must move a particle at the gas's typical speed by less than the mean
+        gap between neighbours (:data:`MAX_STEP_GAP_FRACTION` of it): the contact rule
+        orders one collision per pair per step, so a step that jumps several neighbours
+        gives a gas that is not the model's."""
+        kt = max(predicted_temperature(self), self.initial_kT)
+        if not 0 < kt < math.inf:
+            return
+        move = self.dt * math.sqrt(kt)
+        gap = self.free_length / (self.n_particles + 1)
+        if not move <= MAX_STEP_GAP_FRACTION * gap:
+            raise HorolabError(
+                f"dt = {self.dt!r}: a step moves a particle at the typical speed "
+                f"sqrt(kT) = {math.sqrt(kt):.3g} by {move:.3g}, more than "
+                f"{MAX_STEP_GAP_FRACTION:g} x the mean gap {gap:.3g}; use dt <= "
+                f"{_dt_limit(self):.3g} (or a slower gas)"
             )
 
     @property
@@ -156,20 +169,6 @@ class GasParams:
     def to_dict(self) -> dict[str, Any]:
         """All fields, for JSON sidecars."""
         return asdict(self)
-
-
-def _check_int(name: str, value: Any, minimum: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise HorolabError(f"{name} = {value!r}: must be an integer >= {minimum}")
-    if value < minimum:
-        raise HorolabError(f"{name} = {value}: must be an integer >= {minimum}")
-
-
-def _check_real(name: str, value: Any) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise HorolabError(f"{name} = {value!r}: must be a number")
-    if not math.isfinite(value):
-        raise HorolabError(f"{name} = {value!r}: must be finite")
 
 
 def loss_coefficient(params: GasParams) -> float:
@@ -242,3 +241,20 @@ def predicted_heating_time(params: GasParams, band: float = 0.1) -> float:
     target = 1 - band if e0 < 1 else 1 + band
     integral, _ = quad(lambda e: 1.0 / (1.0 - e**1.5), e0, target)
     return (kt / 2) / power * abs(integral)
+
+
+def _dt_limit(params: GasParams) -> float:
+    """The largest step the contact check allows for ``params``' other values.
+
+    With kicks, kT ∝ dt^(-2/3), so the move dt·√kT grows as dt^(2/3): the bound is
+    solved in closed form from the current step (and a fixed ``initial_kT``, linear).
+    """
+    gap = MAX_STEP_GAP_FRACTION * params.free_length / (params.n_particles + 1)
+    kt = predicted_temperature(params)
+    limits = []
+    if 0 < kt < math.inf:
+        move = params.dt * math.sqrt(kt)
+        limits.append(params.dt * (gap / move) ** 1.5)
+    if params.initial_kT > 0:
+        limits.append(gap / math.sqrt(params.initial_kT))
+    return min(limits)

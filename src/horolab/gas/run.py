@@ -41,6 +41,8 @@ import numpy as np
 
 from ..errors import HorolabError
 from ..progress import progress_bar
+from ..results import Result
+from ..seeds import check_seed, fresh_seed
 from . import kernel as K
 from .params import (
     MAX_WALL_HITS,
@@ -60,12 +62,9 @@ def max_sweeps_for(params: GasParams) -> int:
 
 
 def seed_from(seed: int | None) -> int:
-    """Validate a seed, or draw a fresh one (recorded in the result) for ``None``."""
-    if seed is None:
-        return int(np.random.SeedSequence().entropy)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise HorolabError(f"seed = {seed!r}: must be an integer >= 0")
-    return int(seed)
+    """Validate a seed, or draw a fresh 63-bit one (recorded in the result) for ``None``."""
+    given = check_seed("seed", seed)
+    return fresh_seed() if given is None else given
 
 
 def initial_state(params: GasParams, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -102,7 +101,7 @@ def kick_block(params: GasParams, rng: np.random.Generator, n_steps: int) -> np.
 
 
 @dataclass(frozen=True)
-class ContactDiagnostics:
+class ContactDiagnostics(Result):
     """How the time grid met the contact rule (see :mod:`horolab.gas.kernel`).
 
     Attributes
@@ -138,12 +137,9 @@ class ContactDiagnostics:
     min_pair_clearance: float
     min_wall_clearance: float
 
-    def to_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
-
 
 @dataclass(frozen=True, eq=False)
-class GasResult:
+class GasResult(Result):
     """One run of the gas. Dimensionless units (``m = 1``; see :mod:`horolab.gas.params`).
 
     Attributes

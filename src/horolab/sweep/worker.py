@@ -2,9 +2,9 @@
 
 :func:`run_points` is the only place where a sweep calls the simulator. Points of a
 batch that ask for the same number of periods run as one ensemble
-(:func:`horolab.simulate_ensemble`, which groups them into kernel calls); each row is
-exactly what :func:`run_point` — a single :func:`horolab.simulate` — gives for that
-point (a clock's result does not depend on the clocks it ran with). Both are pure,
+(:func:`horolab.simulate.simulate_ensemble`, which groups them into kernel calls); each
+row is exactly what :func:`run_point` — a single :func:`horolab.simulate` — gives for
+that point (a clock's result does not depend on the clocks it ran with). Both are pure,
 module-level functions (picklable by reference), used unchanged in-process, in a
 process pool and on Dask workers.
 """
