@@ -39,6 +39,10 @@ def zero_phase(x: np.ndarray, sos: np.ndarray | None) -> np.ndarray:
     padlen = min(x.size - 1, 3 * (2 * sos.shape[0] + 1))
     if padlen < 1:
         return np.asarray(x, dtype=np.float64)
+    if np.ndim(x) == 1:  # scipy's numbers, from one numba pass (see :mod:`.iir`)
+        from .iir import sosfiltfilt
+
+        return sosfiltfilt(sos, x, padlen)
     return signal.sosfiltfilt(sos, x, padlen=padlen)
 
 

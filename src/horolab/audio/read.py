@@ -161,6 +161,11 @@ def read_frames(span: Span, start: int, stop: int) -> np.ndarray:
 def read_from(fh, channel: int, start: int, stop: int) -> np.ndarray:
     """Frames ``[start, stop)`` of ``channel`` from an open SoundFile, float64, finite."""
     fh.seek(start)
+    if fh.subtype == "PCM_16":
+        # libsndfile's float of a 16-bit sample is k/32768, exact in float32 and float64:
+        # reading the integers and scaling them gives the same numbers ~10x faster
+        data = fh.read(stop - start, dtype="int16", always_2d=True)
+        return data[:, channel] * (1.0 / 32768.0)
     data = fh.read(stop - start, dtype="float32", always_2d=True)
     x = data[:, channel].astype(np.float64)
     if not np.all(np.isfinite(x)):  # a damaged floating-point file

@@ -12,6 +12,7 @@ sample of the tick); :mod:`.detect_robust` times each beat precisely afterwards.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from collections import deque
 from dataclasses import dataclass
 
@@ -86,6 +87,17 @@ def _seed(pos: np.ndarray, amp: np.ndarray, beat: float) -> int:
     return int(best[np.argmin(np.abs(la - np.median(la)))])
 
 
+def _median(values) -> float:
+    """The median of a few floats, as :func:`numpy.median` gives it (mean of the middle two).
+
+    The tracker takes one per beat of at most ``history`` values: ``np.median`` on a
+    deque costs ~0.1 ms (array conversion, partition), this a microsecond.
+    """
+    v = sorted(values)
+    k = len(v) // 2
+    return float(v[k]) if len(v) % 2 else (v[k - 1] + v[k]) / 2.0
+
+
 def _follow(
     pos: np.ndarray,
     amp: np.ndarray,
@@ -95,22 +107,30 @@ def _follow(
     fs: float,
     st: TrackSettings,
 ) -> list[tuple[int, float, bool, float]]:
-    """Track forward (increasing positions) from candidate ``seed``; slots after the seed."""
+    """Track forward (increasing positions) from candidate ``seed``; slots after the seed.
+
+    Per beat this is scalar work (a prediction, a window, one or two candidates in it),
+    so it runs on Python floats and :func:`bisect.bisect_left` (``np.searchsorted``'s
+    answer on a sorted list); numpy is used only where a window holds several candidates.
+    """
     slots: list[tuple[int, float, bool, float]] = []
-    last_found: dict[int, tuple[int, float]] = {0: (0, float(pos[seed]))}
+    pos_l = pos.tolist()
+    amp_l = amp.tolist()
+    last_found: dict[int, tuple[int, float]] = {0: (0, pos_l[seed])}
     periods: deque[float] = deque(maxlen=st.history)
     amps: dict[int, deque[float]] = {
-        0: deque([float(amp[seed])], maxlen=st.history),
+        0: deque([amp_l[seed]], maxlen=st.history),
         1: deque(maxlen=st.history),
     }
-    found_pos: dict[int, float] = {0: float(pos[seed])}
+    found_pos: dict[int, float] = {0: pos_l[seed]}
     misses = 0
     n = 0
     min_w = st.min_window_s * fs
+    knock = st.knock_factor
     while True:
         n += 1
         parity = n % 2
-        period = float(np.median(periods)) if periods else 2.0 * beat
+        period = _median(periods) if periods else 2.0 * beat
         b = 0.5 * period
         if parity in last_found:
             m, pm = last_found[parity]
@@ -124,27 +144,32 @@ def _follow(
             w = st.first_window_fraction * b
         if pred - w > end:
             break
-        lo = np.searchsorted(pos, pred - w)
-        hi = np.searchsorted(pos, pred + w)
+        lo = bisect_left(pos_l, pred - w)
+        hi = bisect_left(pos_l, pred + w)
         choice = -1
         if hi > lo:
-            cp, ca = pos[lo:hi], amp[lo:hi]
-            ok = np.ones(cp.size, dtype=bool)
-            if len(amps[parity]) >= 3:
-                typical = float(np.median(amps[parity]))
-                ok = (ca <= st.knock_factor * typical) & (ca >= typical / st.knock_factor)
-            if ok.any():
-                score = ca * np.exp(-0.5 * ((cp - pred) / (0.5 * w)) ** 2)
-                score[~ok] = -1.0
-                choice = lo + int(np.argmax(score))
+            typical = _median(amps[parity]) if len(amps[parity]) >= 3 else None
+            if hi == lo + 1:  # one candidate: taken unless it is a knock
+                ca1 = amp_l[lo]
+                if typical is None or (ca1 <= knock * typical and ca1 >= typical / knock):
+                    choice = lo
+            else:
+                cp, ca = pos[lo:hi], amp[lo:hi]
+                ok = np.ones(cp.size, dtype=bool)
+                if typical is not None:
+                    ok = (ca <= knock * typical) & (ca >= typical / knock)
+                if ok.any():
+                    score = ca * np.exp(-0.5 * ((cp - pred) / (0.5 * w)) ** 2)
+                    score[~ok] = -1.0
+                    choice = lo + int(np.argmax(score))
         if choice >= 0:
-            p = float(pos[choice])
+            p = pos_l[choice]
             if n - 2 in found_pos:
                 periods.append(p - found_pos[n - 2])
             found_pos[n] = p
             last_found[parity] = (n, p)
-            amps[parity].append(float(amp[choice]))
-            slots.append((n, p, True, float(amp[choice])))
+            amps[parity].append(amp_l[choice])
+            slots.append((n, p, True, amp_l[choice]))
             misses = 0
         else:
             slots.append((n, pred, False, math.nan))
