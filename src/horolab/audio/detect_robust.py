@@ -147,8 +147,10 @@ def scan_pass(span: Span, st: RobustSettings, sos, progress: bool | None = None)
             core = slice(b.core_start - b.data_start, b.core_stop - b.data_start)
             raw = b.data[core]
             if raw.size:
-                max_abs = max(max_abs, float(np.max(np.abs(raw))))
-                ss += float(np.dot(raw, raw))
+                # no temporary for |raw|, and no BLAS call: one per block wakes OpenBLAS's
+                # threads, whose spinning cost a quarter of the analysis's CPU time
+                max_abs = max(max_abs, float(raw.max()), -float(raw.min()))
+                ss += float(np.einsum("i,i->", raw, raw))
             y = zero_phase(b.data, sos)[core]
             env, off = frame_envelope(y, frame)
             first = (b.core_start - span.start) // frame
