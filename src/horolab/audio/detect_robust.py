@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import HorolabError
 from ..progress import progress_bar
-from .beat_rate import Candidates, block_candidates, estimate_beat, merge_candidates
+from .beat_rate import BeatEstimate, Candidates, block_candidates, estimate_beat, merge_candidates
 from .beats import (
     MAX_BEAT_S,
     MIN_BEAT_S,
@@ -116,6 +116,7 @@ class Detection:
     diagnostics: dict[str, Any]
     excerpt: Excerpt | None
     periods: PeriodTable | None = None
+    templates: dict[int, Template] | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -367,8 +368,15 @@ def detect_robust(
     span: Span,
     settings: RobustSettings | None = None,
     progress: bool | None = None,
+    known: tuple[float, dict[int, Template]] | None = None,
 ) -> Detection:
-    """Run the robust method on ``span``; see the module docstring."""
+    """Run the robust method on ``span``; see the module docstring.
+
+    ``known = (beat_s, templates by side)`` — from an earlier detection of the same
+    clock (``Detection.templates``) — skips steps 2 and 4: the beat interval seeds the
+    tracker and the templates time the beats (the louder parity gets side +1's), so a
+    live update costs a scan and a timing pass, not a new search and new templates.
+    """
     st = settings or RobustSettings()
     fs = span.sample_rate_hz
     if st.highpass_hz >= 0.45 * fs:
@@ -380,7 +388,12 @@ def detect_robust(
     scan = scan_pass(span, st, sos, progress)
     check_not_silent(span.info.path, scan.max_abs, scan.rms)
     cands = scan.candidates
-    est = estimate_beat(cands, scan.frames, scan.frame / fs, st.min_beat_s, st.max_beat_s)
+    if known is None:
+        est = estimate_beat(cands, scan.frames, scan.frame / fs, st.min_beat_s, st.max_beat_s)
+    else:
+        if len(cands) < 4:
+            raise HorolabError(f"no detectable beat: found {len(cands)} tick-like sounds")
+        est = BeatEstimate(known[0], 2.0 * known[0], math.nan, math.nan)
     trk = track_beats(
         cands.position, cands.amplitude, est.beat_s, fs, span.start, span.stop, st.track
     )
@@ -389,7 +402,17 @@ def detect_robust(
             f"no detectable beat: only {int(trk.found.sum())} beats could be followed"
         )
     beat_s = est.beat_s
-    templates = build_templates(span, trk, st, sos, beat_s)
+    if known is None:
+        templates = build_templates(span, trk, st, sos, beat_s)
+    else:
+        loudness = [
+            float(np.median(trk.amplitude[trk.found & (trk.beat_number % 2 == p)]))
+            if (trk.found & (trk.beat_number % 2 == p)).any()
+            else 0.0
+            for p in (0, 1)
+        ]
+        louder = 0 if loudness[0] >= loudness[1] else 1
+        templates = {louder: known[1][1], 1 - louder: known[1][-1]}
     pos, q, a, found = timing_pass(span, trk, templates, st, sos, beat_s, progress)
     if found.sum() < 6 or found.sum() < 0.5 * (np.ptp(trk.beat_number[found]) + 1):
         raise HorolabError(
@@ -398,7 +421,10 @@ def detect_robust(
             "beats matched a regular tick"
         )
     # side +1 = the louder tick
-    loud = 0 if templates[0].envelope_amplitude >= templates[1].envelope_amplitude else 1
+    if known is None:
+        loud = 0 if templates[0].envelope_amplitude >= templates[1].envelope_amplitude else 1
+    else:
+        loud = louder
     side_of_parity = {loud: 1, 1 - loud: -1}
     templates = {p: replace(t, side=side_of_parity[p]) for p, t in templates.items()}
     n = trk.beat_number[found]
@@ -427,8 +453,11 @@ def detect_robust(
             for p in (0, 1)
         },
     }
-    excerpt = make_excerpt(span, float(t[0]), beat_s, sos)
-    return Detection(beats=beats, beats_missed=missed, diagnostics=diag, excerpt=excerpt)
+    excerpt = make_excerpt(span, float(t[0]), beat_s, sos) if known is None else None
+    by_side = {t.side: t for t in templates.values()}
+    return Detection(
+        beats=beats, beats_missed=missed, diagnostics=diag, excerpt=excerpt, templates=by_side
+    )
 
 
 def make_excerpt(span: Span, first_beat_s: float, beat_s: float, sos) -> Excerpt:

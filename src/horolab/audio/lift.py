@@ -136,6 +136,10 @@ class LiftSettings:
         return asdict(self)
 
 
+#: Per side: templates of the first and last sound, and their offsets from the beat, samples.
+SoundTemplates = tuple[Template, Template, int, int]
+
+
 @dataclass(frozen=True)
 class LiftMeasurement:
     """Lift time of every beat.
@@ -154,6 +158,7 @@ class LiftMeasurement:
     sounds: dict[str, list[float]]
     reason: str | None
     diagnostics: dict[str, Any] = field(default_factory=dict)
+    templates: dict[int, SoundTemplates] | None = field(default=None, repr=False)
 
     @property
     def measured(self) -> np.ndarray:
@@ -188,6 +193,7 @@ def measure_lift(
     highpass_hz: float,
     beat_s: float,
     settings: LiftSettings | None = None,
+    known: LiftMeasurement | None = None,
 ) -> LiftMeasurement:
     """Find the sounds inside the beats and time the first and last one in every beat.
 
@@ -198,6 +204,9 @@ def measure_lift(
     highpass_hz : cut-off of the high-pass filter applied first, Hz (0: none).
     beat_s : the mean beat interval, s.
     settings : :class:`LiftSettings`.
+    known : a measurement of the same watch whose sounds were resolved (its
+        ``templates``): steps 1 and 2 are skipped and its templates time the beats (a
+        live update).
     """
     st = settings or LiftSettings()
     fs = span.sample_rate_hz
@@ -209,8 +218,12 @@ def measure_lift(
     acc = beats.accepted
     anchor = np.round(beats.time_s * fs).astype(np.int64)
     sounds: dict[str, list[float]] = {}
-    templates: dict[int, tuple[Template, Template, int, int]] = {}
-    for side in (1, -1):
+    templates: dict[int, SoundTemplates] = {}
+    if known is not None and known.templates is not None:
+        sounds, templates = known.sounds, known.templates
+        if any(int(np.sum(acc & (beats.side == side))) < 1 for side in (1, -1)):
+            return _unresolved(n, "no accepted beat of one side", sounds)
+    for side in () if templates else (1, -1):
         rows = np.flatnonzero(acc & (beats.side == side))
         if rows.size < 4:
             return _unresolved(n, f"too few beats of side {side:+d} to find their sounds")
@@ -309,7 +322,9 @@ def measure_lift(
             sounds,
             diag,
         )
-    return LiftMeasurement(lift_time_s=lift, sounds=sounds, reason=None, diagnostics=diag)
+    return LiftMeasurement(
+        lift_time_s=lift, sounds=sounds, reason=None, diagnostics=diag, templates=templates
+    )
 
 
 def _sound_template(
@@ -352,7 +367,7 @@ def _time_sounds(
     span: Span,
     beats: BeatTable,
     anchor: np.ndarray,
-    templates: dict[int, tuple[Template, Template, int, int]],
+    templates: dict[int, SoundTemplates],
     sos,
     st: LiftSettings,
     pad0: int,

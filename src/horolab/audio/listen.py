@@ -40,6 +40,22 @@ METHODS = ("robust", "paper")
 
 
 @dataclass(frozen=True)
+class ListenModel:
+    """What the robust method learned about a clock, to measure more of it quickly.
+
+    Attributes
+    ----------
+    beat_s : the beat interval found, s.
+    templates : the tick template of each side (+1, −1).
+    lift : the measurement whose sound templates time the lift (None: not resolved).
+    """
+
+    beat_s: float
+    templates: dict[int, Any] = field(repr=False)
+    lift: LiftMeasurement | None = field(default=None, repr=False)
+
+
+@dataclass(frozen=True)
 class ListenResult:
     """A measured clock.
 
@@ -75,6 +91,7 @@ class ListenResult:
     excerpt: Excerpt | None = field(default=None, repr=False)
     amplitude: AmplitudeSummary | None = None
     lift: LiftMeasurement | None = field(default=None, repr=False)
+    model: ListenModel | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
         """The summary with the file, channel, span and threshold: what ``--json`` prints."""
@@ -128,6 +145,7 @@ def listen(
     lift_angle_deg: float | None = None,
     calibre: str | None = None,
     lift: bool | LiftSettings = True,
+    model: ListenModel | None = None,
 ) -> ListenResult:
     """Measure the clock in a recording.
 
@@ -146,6 +164,9 @@ def listen(
     calibre : a calibre of :data:`horolab.audio.calibres.CALIBRES` whose lift angle to use.
     lift : measure the lift time of every beat (True, or :class:`LiftSettings`; False:
         skip it, no amplitude).
+    model : what an earlier measurement of the same clock learned (``result.model``,
+        robust method): its beat interval and templates are used instead of being
+        searched for and learned again — a live update (:mod:`.live`).
 
     Raises
     ------
@@ -177,7 +198,8 @@ def listen(
         st = settings if settings is not None else RobustSettings()
         if not isinstance(st, RobustSettings):
             raise HorolabError("settings for the robust method must be RobustSettings")
-        det = detect_robust(span, st, progress)
+        known = None if model is None else (model.beat_s, model.templates)
+        det = detect_robust(span, st, progress, known)
         threshold = None
     else:
         st = settings if settings is not None else PaperSettings()
@@ -199,7 +221,8 @@ def listen(
     if lift is not False and math.isfinite(summary.mean_period_s):
         lst = lift if isinstance(lift, LiftSettings) else LiftSettings()
         hp = st.highpass_hz if isinstance(st, RobustSettings) else RobustSettings().highpass_hz
-        lift_m = measure_lift(span, beats, hp, summary.mean_beat_interval_s, lst)
+        known_lift = None if model is None else model.lift
+        lift_m = measure_lift(span, beats, hp, summary.mean_beat_interval_s, lst, known_lift)
     amp_summary, amp = summarize_amplitude(
         lift_m, summary.mean_period_s, lift_angle_deg, calibre_name, beats.accepted
     )
@@ -222,6 +245,13 @@ def listen(
             )
     if lift_m is not None:
         beats = replace(beats, lift_time_s=lift_m.lift_time_s, amplitude_deg=amp)
+    learned = None
+    if det.templates is not None:
+        keep = lift_m if lift_m is not None and lift_m.templates is not None else None
+        if keep is None and model is not None:
+            keep = model.lift
+        beat_s = float(det.diagnostics["beat_estimate_s"])
+        learned = ListenModel(beat_s=beat_s, templates=det.templates, lift=keep)
     return ListenResult(
         info=info,
         method=method,
@@ -237,4 +267,5 @@ def listen(
         excerpt=det.excerpt,
         amplitude=amp_summary,
         lift=lift_m,
+        model=learned,
     )

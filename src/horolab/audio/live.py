@@ -2,10 +2,19 @@
 
 The stream arrives in blocks (standard input, a sound card). Every ``update_s`` seconds
 of audio the newest stretch — the last ``update_s`` seconds and ``overlap_s`` before
-them — is measured on its own (:func:`~horolab.audio.listen.listen` on a short WAV)
-and gives one :class:`LiveUpdate`: what a timegrapher's display shows. The beats of that
-stretch that lie away from its edges (each beat is reported by exactly one stretch) go
-to ``on_beats``, e.g. a log file. Memory is one stretch, whatever the stream's length.
+them — is measured (:func:`~horolab.audio.listen.listen` on a short WAV) and gives one
+:class:`LiveUpdate`: what a timegrapher's display shows. The beats of that stretch that
+lie away from its edges (each beat is reported by exactly one stretch) go to
+``on_beats``, e.g. a log file. Memory is one stretch, whatever the stream's length.
+
+The first stretch that shows the clock learns it: the beat interval, each side's tick
+template and the templates of the sounds inside a beat (a
+:class:`~horolab.audio.listen.ListenModel`). Later stretches are measured with what
+was learned — one scan for the ticks, one timing pass, one pass for the lift — rather
+than searched and learned afresh, which made an update cost ~0.8 s of CPU for 10 s
+of audio and now costs a few hundredths. A stretch the learned sounds no longer match
+(another watch, a new position that changes the sound) is measured from scratch and
+its model replaces the old one.
 """
 
 from __future__ import annotations
@@ -73,7 +82,8 @@ class LiveMeter:
     sample_rate_hz : of the stream.
     channel : the channel measured.
     update_s : seconds of audio between updates (>= 2).
-    analyse : ``analyse(path) -> ListenResult`` for one stretch (a WAV file).
+    analyse : ``analyse(path, model=None) -> ListenResult`` for one stretch (a WAV file),
+        ``model`` what an earlier stretch learned (``ListenResult.model``).
     on_update : called with every :class:`LiveUpdate`.
     on_beats : called with the columns of each stretch's own beats (times from the start
         of the stream, s) and the stretch's result.
@@ -106,6 +116,8 @@ class LiveMeter:
         self._buf: list[np.ndarray] = []
         self._buf_start = 0  # frame number of the buffer's first sample
         self._next = self.update
+        self.model = None  # what the last stretch learned about the clock
+        self.relearned = 0  # stretches measured from scratch
         self._dir = tempfile.TemporaryDirectory(prefix="horolab-live-")
 
     def close(self) -> None:
@@ -133,6 +145,21 @@ class LiveMeter:
         if self.received > self.reported_to:
             self._measure(final=True)
 
+    def _analyse(self, path: str):
+        """One stretch, with what was learned if that still matches, else from scratch."""
+        if self.model is not None:
+            try:
+                result = self.analyse(path, model=self.model)
+            except HorolabError:
+                self.model = None
+            else:
+                self.model = result.model or self.model
+                return result
+        self.relearned += 1
+        result = self.analyse(path)
+        self.model = result.model
+        return result
+
     def _measure(self, final: bool) -> None:
         x = np.concatenate(self._buf) if self._buf else np.zeros(0, np.float32)
         start = self._buf_start
@@ -144,7 +171,7 @@ class LiveMeter:
             import soundfile as sf
 
             sf.write(str(path), x, self.fs, subtype="FLOAT")
-            result = self.analyse(str(path))
+            result = self._analyse(str(path))
         except HorolabError as exc:
             note = str(exc)
         n_new = 0

@@ -330,7 +330,7 @@ def run(args: argparse.Namespace) -> int:
                     rate_hz,
                     args.channel,
                     args.update_s,
-                    lambda p: analyse(p, **stretch),
+                    lambda p, **kw: analyse(p, **stretch, **kw),
                     on_update,
                     on_beats,
                 )
