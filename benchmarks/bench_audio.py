@@ -9,9 +9,10 @@
 3. Amplitude from the lift time against the truth: the grid of watches of issue 15
    (18,000–36,000 beats/h, 180–320°, lift angles 44–58°) at 20 dB, and the error
    against SNR, with beats timed by either method.
-4. An hour-long watch streamed through standard input (``horolab listen -``) in a
-   fresh process, and a live run (``--live``) on a shorter stream: audio seconds per
-   wall second and peak memory.
+4. An hour-long watch analysed as a file (the baseline), then streamed through standard
+   input (``horolab listen -``) and live (``--live``), each in a fresh process: audio
+   seconds per wall second and per CPU second, peak memory, and the largest difference
+   of a beat time from the file's.
 
 ``HOROLAB_BENCH_AUDIO=amplitude,stream`` runs only the sections named (hour,
 comparison, amplitude, stream).
@@ -300,63 +301,104 @@ def amplitude(folder: Path) -> list[dict]:
 _STREAM_CHILD = r"""
 import io, json, resource, sys, time
 from horolab.cli import main
-wav, argv = sys.argv[1], sys.argv[2:]
-sys.stdin = io.TextIOWrapper(open(wav, "rb"))
+wav, source, argv = sys.argv[1], sys.argv[2], sys.argv[3:]
+if source == "-":
+    sys.stdin = io.TextIOWrapper(open(wav, "rb"))
 out = io.StringIO()
 real = sys.stdout
 sys.stdout = out
-t0 = time.perf_counter()
-rc = main(["listen", "-", "--json", *argv])
-wall = time.perf_counter() - t0
+def cpu():
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+c0, t0 = cpu(), time.perf_counter()
+rc = main(["listen", source if source == "-" else wav, "--json", *argv])
+wall, cpu_s = time.perf_counter() - t0, cpu() - c0
 sys.stdout = real
 lines = out.getvalue().strip().splitlines()
 final = json.loads(lines[-1]) if not lines[-1].startswith("}") else json.loads(out.getvalue())
-print(json.dumps({"rc": rc, "wall_s": wall, "updates": len(lines) - 1 if "--live" in argv else 0,
+print(json.dumps({"rc": rc, "wall_s": wall, "cpu_s": cpu_s,
+                  "updates": len(lines) - 1 if "--live" in argv else 0,
                   "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "beats": final["beats_found"], "rate": final["rate_s_per_day"],
                   "amplitude": final["amplitude_deg"]}))
 """
 
 
+def _beat_times(csv: Path) -> np.ndarray:
+    import csv as _csv
+
+    with open(csv, newline="") as fh:
+        return np.array([float(r["time_s"]) for r in _csv.DictReader(fh)])
+
+
 def stream(folder: Path) -> dict:
+    """An hour-long watch: the file analysed in one batch (the baseline), then streamed."""
+    seconds = 3600.0
+    wav = folder / "stream.wav"
+    truth = _render_watch(wav, 28800, 280.0, 52.0, seconds, 20.0, 900)
+    assert truth.amplitude_deg == 280.0
     rows = []
-    for label, seconds, argv in (
-        ("listen - (1 hour)", 3600.0, []),
-        ("listen - --live --update-s 10 (10 min)", 600.0, ["--live", "--update-s", "10"]),
+    times = {}
+    for label, source, argv in (
+        ("listen FILE (batch, baseline)", "file", []),
+        ("listen - (stream)", "-", []),
+        ("listen - --live --update-s 10", "-", ["--live", "--update-s", "10"]),
     ):
-        wav = folder / "stream.wav"
-        truth = _render_watch(wav, 28800, 280.0, 52.0, seconds, 20.0, 900)
+        beats_csv = folder / f"beats_{len(rows)}.csv"
         res = subprocess.run(
-            [sys.executable, "-c", _STREAM_CHILD, str(wav), "--lift-angle", "52", *argv],
+            [
+                sys.executable,
+                "-c",
+                _STREAM_CHILD,
+                str(wav),
+                source,
+                "--lift-angle",
+                "52",
+                "--out",
+                str(beats_csv),
+                *argv,
+            ],
             capture_output=True,
             text=True,
             check=True,
         )
         d = json.loads(res.stdout.strip().splitlines()[-1])
+        times[label] = _beat_times(beats_csv)
+        base = times["listen FILE (batch, baseline)"]
+        same = times[label].size == base.size
         rows.append(
             {
                 "run": label,
                 "audio (s)": seconds,
                 "wall (s)": d["wall_s"],
-                "audio s per wall s": seconds / d["wall_s"],
+                "CPU (s)": d["cpu_s"],
+                "× real time (wall)": seconds / d["wall_s"],
+                "× real time (CPU)": seconds / d["cpu_s"],
                 "peak RSS (MB)": d["rss_mb"],
                 "updates": d["updates"],
                 "beats found": d["beats"],
+                "max |Δt| vs batch (s)": float(np.max(np.abs(times[label] - base)))
+                if same
+                else "different beats",
                 "rate (s/day, true 5)": d["rate"],
                 "amplitude (°, true 280)": d["amplitude"],
             }
         )
-        assert truth.amplitude_deg == 280.0
-        wav.unlink()
+    wav.unlink()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     notes = (
-        "A 28,800/h watch (280°, lift angle 52°, 20 dB) piped through standard input into a "
-        "fresh process (the same process reads, spools and analyses). The stream is copied "
-        "block by block into a WAV on disk and analysed by the file path in bounded blocks, "
-        "so memory does not grow with its length. Live mode measures every 10-s stretch "
-        "(with 2 s of overlap) on its own as it arrives — templates, beat search and sounds "
-        "learned afresh each time — and then the whole stream once more for the summary."
+        "A 28,800/h watch (280°, lift angle 52°, 20 dB, 1 hour, 44.1 kHz 16-bit) analysed "
+        "in a fresh process each time (imports included): first as a file (the baseline), "
+        "then piped through standard input (read, spooled block by block into a WAV on "
+        "disk, analysed by the file path in bounded blocks), then live (an update every "
+        "10 s of audio, then the whole stream once more for the summary). Live mode learns "
+        "the watch from its first stretch (beat, tick and sound templates) and measures "
+        "every later stretch with them. 'CPU' is the process's user + system time, which "
+        "other work on the machine inflates less than wall time; the load average was "
+        f"{load:.1f} at the end of the run. 'max |Δt|' compares every beat time with the "
+        "batch run's."
     )
-    return {"title": "streams: standard input and live mode", "rows": rows, "notes": notes}
+    return {"title": "streams: standard input and live mode, 1 hour", "rows": rows, "notes": notes}
 
 
 def run() -> list[dict]:

@@ -144,3 +144,52 @@ def test_interpolated_peaks_match_the_scalar_rule_and_give_heights():
     h, d = interpolated_peaks(row[None, :])
     assert d[0, 9] == pytest.approx(true_d, abs=1e-9)
     assert h[0, 9] == pytest.approx(amp, rel=1e-9)
+
+
+@pytest.mark.parametrize("n", [2, 3, 15, 16, 101, 44100])
+@pytest.mark.parametrize(("cutoff_hz", "fs"), [(300.0, 44100), (300.0, 8000), (3000.0, 48000)])
+def test_zero_phase_is_scipys_sosfiltfilt_bit_for_bit(n, cutoff_hz, fs):
+    from scipy import signal
+
+    from horolab.audio.dsp import highpass_sos, zero_phase
+
+    sos = highpass_sos(cutoff_hz, fs)
+    x = np.random.default_rng(n).standard_normal(n) * 0.1
+    padlen = min(n - 1, 3 * (2 * sos.shape[0] + 1))
+    # the numba kernel repeats scipy's arithmetic in scipy's order: equal, not close
+    assert np.array_equal(zero_phase(x, sos), signal.sosfiltfilt(sos, x, padlen=padlen))
+
+
+def test_sosfiltfilt_kernel_handles_any_number_of_sections():
+    from scipy import signal
+
+    from horolab.audio.iir import sosfiltfilt
+
+    sos = signal.butter(8, 0.05, btype="highpass", output="sos")
+    x = np.random.default_rng(2).standard_normal(5000)
+    assert np.array_equal(sosfiltfilt(sos, x, 40), signal.sosfiltfilt(sos, x, padlen=40))
+
+
+@pytest.mark.parametrize("subtype", ["PCM_16", "PCM_24", "FLOAT"])
+def test_read_from_gives_libsndfiles_float32_samples(tmp_path, subtype):
+    import soundfile as sf
+
+    from horolab.audio.read import read_from
+
+    x = np.random.default_rng(3).uniform(-1, 1, (3000, 2)) * 0.9
+    path = tmp_path / "x.wav"
+    sf.write(path, x, 8000, subtype=subtype)
+    with sf.SoundFile(path) as fh:
+        got = read_from(fh, 1, 100, 2900)
+        fh.seek(100)
+        want = fh.read(2800, dtype="float32", always_2d=True)[:, 1].astype(np.float64)
+    assert got.dtype == np.float64 and np.array_equal(got, want)
+
+
+def test_tracker_median_is_numpys():
+    from horolab.audio.track import _median
+
+    rng = np.random.default_rng(4)
+    for n in range(1, 10):
+        v = list(rng.uniform(0, 1, n))
+        assert _median(v) == float(np.median(v))

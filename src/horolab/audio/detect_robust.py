@@ -293,8 +293,14 @@ def _time_group(
         gate = (rho >= gate_rho) & (amp >= amp_range[0]) & (amp <= amp_range[1])
         inner = corr[:, 1:-1]
         localmax = (inner >= corr[:, :-2]) & (inner >= corr[:, 2:])
-        height, offset = interpolated_peaks(corr)
-        score = np.where(gate[:, 1:-1] & localmax, height, -np.inf)
+        # interpolate only the peaks that pass the gate (elementwise: the same numbers)
+        rr, cc = np.nonzero(gate[:, 1:-1] & localmax)
+        three = np.stack([corr[rr, cc], corr[rr, cc + 1], corr[rr, cc + 2]], axis=1)
+        h, d = interpolated_peaks(three)
+        score = np.full(inner.shape, -np.inf)
+        score[rr, cc] = h[:, 0]
+        offset = np.zeros(inner.shape)
+        offset[rr, cc] = d[:, 0]
         best = np.argmax(score, axis=1)
         r = np.arange(chunk.size)
         ok = np.isfinite(score[r, best])

@@ -166,8 +166,12 @@ def read_from(fh, channel: int, start: int, stop: int) -> np.ndarray:
         # reading the integers and scaling them gives the same numbers ~10x faster
         data = fh.read(stop - start, dtype="int16", always_2d=True)
         return data[:, channel] * (1.0 / 32768.0)
-    data = fh.read(stop - start, dtype="float32", always_2d=True)
-    x = data[:, channel].astype(np.float64)
+    if fh.subtype == "FLOAT":  # float32 samples: libsndfile widens them exactly
+        data = fh.read(stop - start, dtype="float64", always_2d=True)
+        x = np.ascontiguousarray(data[:, channel])
+    else:
+        data = fh.read(stop - start, dtype="float32", always_2d=True)
+        x = data[:, channel].astype(np.float64)
     if not np.all(np.isfinite(x)):  # a damaged floating-point file
         x = np.nan_to_num(x, nan=0.0, posinf=1.0, neginf=-1.0)
     return x
