@@ -193,3 +193,23 @@ def test_tracker_median_is_numpys():
     for n in range(1, 10):
         v = list(rng.uniform(0, 1, n))
         assert _median(v) == float(np.median(v))
+
+
+def test_blocks_filtered_side_by_side_are_scipys_bit_for_bit():
+    from types import SimpleNamespace
+
+    from scipy import signal
+
+    from horolab.audio.dsp import highpass_sos, zero_phase_blocks
+
+    rng = np.random.default_rng(6)
+    sos = highpass_sos(300.0, 44100)
+    # runs of equal lengths longer and shorter than a group, then odd ones out
+    sizes = [5000] * 11 + [300] + [16] * 3 + [2, 3, 100, 100]
+    blocks = [SimpleNamespace(data=rng.standard_normal(n)) for n in sizes]
+    seen = 0
+    for b, y in zero_phase_blocks(iter(blocks), sos):
+        padlen = min(b.data.size - 1, 15)
+        assert np.array_equal(y, signal.sosfiltfilt(sos, b.data, padlen=padlen))
+        seen += 1
+    assert seen == len(blocks)

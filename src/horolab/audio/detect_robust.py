@@ -49,6 +49,7 @@ from .dsp import (
     sliding_correlation,
     sliding_energy,
     zero_phase,
+    zero_phase_blocks,
 )
 from .read import Excerpt, Span, iter_blocks, read_frames, read_from
 from .template import Template, align, onset_index
@@ -144,7 +145,7 @@ def scan_pass(span: Span, st: RobustSettings, sos, progress: bool | None = None)
     n_frames = 0
     max_abs, ss = 0.0, 0.0
     with progress_bar(span.duration_s, "listen: scan", " s", enabled=progress) as bar:
-        for b in iter_blocks(span, block, pad):
+        for b, filtered in zero_phase_blocks(iter_blocks(span, block, pad), sos):
             core = slice(b.core_start - b.data_start, b.core_stop - b.data_start)
             raw = b.data[core]
             if raw.size:
@@ -152,7 +153,7 @@ def scan_pass(span: Span, st: RobustSettings, sos, progress: bool | None = None)
                 # threads, whose spinning cost a quarter of the analysis's CPU time
                 max_abs = max(max_abs, float(raw.max()), -float(raw.min()))
                 ss += float(np.einsum("i,i->", raw, raw))
-            y = zero_phase(b.data, sos)[core]
+            y = filtered[core]
             env, off = frame_envelope(y, frame)
             first = (b.core_start - span.start) // frame
             found.append(
@@ -344,13 +345,12 @@ def timing_pass(
         p: max(st.min_quality, st.min_quality_fraction * t.quality) for p, t in templates.items()
     }
     with progress_bar(span.duration_s, "listen: timing", " s", enabled=progress) as bar:
-        for b in iter_blocks(span, block, pad):
+        for b, y in zero_phase_blocks(iter_blocks(span, block, pad), sos):
             lo = np.searchsorted(sc, b.core_start)
             hi = np.searchsorted(sc, b.core_stop)
             bar.update((b.core_stop - b.core_start) / fs)
             if hi <= lo:
                 continue
-            y = zero_phase(b.data, sos)
             slots = order[lo:hi]
             for p in (0, 1):
                 for coarse, half in ((True, slack), (False, search)):

@@ -6,6 +6,9 @@ together. Each fast function has a slow, obviously correct twin in the tests.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
+from typing import Any
+
 import numpy as np
 from scipy import fft as sp_fft
 from scipy import signal
@@ -44,6 +47,47 @@ def zero_phase(x: np.ndarray, sos: np.ndarray | None) -> np.ndarray:
 
         return sosfiltfilt(sos, x, padlen)
     return signal.sosfiltfilt(sos, x, padlen=padlen)
+
+
+def zero_phase_blocks(
+    blocks: Iterable[Any], sos: np.ndarray | None
+) -> Iterator[tuple[Any, np.ndarray]]:
+    """Each block of a pass (anything with a 1-D ``data``) and ``zero_phase(block.data, sos)``.
+
+    Runs of blocks of one length are filtered :data:`.iir.LANES` at a time, side by
+    side (:class:`.iir.Lanes`): the same numbers, about twice as fast, for that many
+    blocks in memory at once. A filtered block is valid until the next group after its
+    own is filtered — for the loop body that receives it, not to keep.
+    """
+    if sos is None or sos.shape[0] != 2:
+        for b in blocks:
+            yield b, zero_phase(b.data, sos)
+        return
+    from .iir import LANES, Lanes
+
+    lanes: Lanes | None = None
+    group: list[Any] = []
+
+    def flush() -> Iterator[tuple[Any, np.ndarray]]:
+        nonlocal lanes
+        n = group[0].data.size
+        padlen = min(n - 1, 3 * (2 * sos.shape[0] + 1))
+        if len(group) == 1 or padlen < 1:
+            ys = [zero_phase(b.data, sos) for b in group]
+        else:
+            if lanes is None or lanes.padlen != padlen:
+                lanes = Lanes(sos, padlen)
+            ys = list(lanes([b.data for b in group]))
+        done = list(zip(group, ys, strict=True))
+        group.clear()
+        yield from done
+
+    for b in blocks:
+        if group and (b.data.size != group[0].data.size or len(group) == LANES):
+            yield from flush()
+        group.append(b)
+    if group:
+        yield from flush()
 
 
 def frame_envelope(x: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarray]:

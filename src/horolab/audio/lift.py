@@ -44,7 +44,7 @@ from scipy import signal
 from ..errors import HorolabError
 from .beats import BeatTable
 from .detect_robust import _read_pieces, _time_group
-from .dsp import highpass_settle_s, highpass_sos, zero_phase
+from .dsp import highpass_settle_s, highpass_sos, zero_phase_blocks
 from .read import Span, iter_blocks
 from .template import Template, align, onset_index
 
@@ -389,12 +389,11 @@ def _time_sounds(
     order = np.argsort(anchor, kind="stable")
     sa = anchor[order]
     acc = beats.accepted
-    for b in iter_blocks(span, block, pad):
+    for b, y in zero_phase_blocks(iter_blocks(span, block, pad), sos):
         lo = np.searchsorted(sa, b.core_start)
         hi = np.searchsorted(sa, b.core_stop)
         if hi <= lo:
             continue
-        y = zero_phase(b.data, sos)
         rows = order[lo:hi]
         for side, (t1, t2, off1, off2) in templates.items():
             g = rows[acc[rows] & (beats.side[rows] == side)]
