@@ -48,11 +48,13 @@ class ListenModel:
     beat_s : the beat interval found, s.
     templates : the tick template of each side (+1, −1).
     lift : the measurement whose sound templates time the lift (None: not resolved).
+    highpass_hz : the high-pass the templates were learned through, Hz.
     """
 
     beat_s: float
     templates: dict[int, Any] = field(repr=False)
     lift: LiftMeasurement | None = field(default=None, repr=False)
+    highpass_hz: float = RobustSettings().highpass_hz
 
 
 @dataclass(frozen=True)
@@ -146,6 +148,7 @@ def listen(
     calibre: str | None = None,
     lift: bool | LiftSettings = True,
     model: ListenModel | None = None,
+    prefiltered: bool = False,
 ) -> ListenResult:
     """Measure the clock in a recording.
 
@@ -167,6 +170,9 @@ def listen(
     model : what an earlier measurement of the same clock learned (``result.model``,
         robust method): its beat interval and templates are used instead of being
         searched for and learned again — a live update (:mod:`.live`).
+    prefiltered : with ``model``: the recording is already high-passed through the
+        model's filter (a live stretch, filtered once for all passes), so the robust
+        method does not filter it again.
 
     Raises
     ------
@@ -198,6 +204,8 @@ def listen(
         st = settings if settings is not None else RobustSettings()
         if not isinstance(st, RobustSettings):
             raise HorolabError("settings for the robust method must be RobustSettings")
+        if prefiltered and model is not None:
+            st = replace(st, highpass_hz=0.0)
         known = None if model is None else (model.beat_s, model.templates)
         det = detect_robust(span, st, progress, known)
         threshold = None
@@ -251,7 +259,8 @@ def listen(
         if keep is None and model is not None:
             keep = model.lift
         beat_s = float(det.diagnostics["beat_estimate_s"])
-        learned = ListenModel(beat_s=beat_s, templates=det.templates, lift=keep)
+        hp_learned = model.highpass_hz if model is not None else float(st.highpass_hz)
+        learned = ListenModel(beat_s, det.templates, keep, hp_learned)
     return ListenResult(
         info=info,
         method=method,

@@ -145,16 +145,28 @@ class LiveMeter:
         if self.received > self.reported_to:
             self._measure(final=True)
 
-    def _analyse(self, path: str):
-        """One stretch, with what was learned if that still matches, else from scratch."""
+    def _analyse(self, x: np.ndarray, path: str):
+        """One stretch, with what was learned if that still matches, else from scratch.
+
+        With a model the stretch is high-passed once here (its three passes would each
+        filter it again) and written filtered.
+        """
+        import soundfile as sf
+
         if self.model is not None:
+            from .dsp import highpass_sos, zero_phase
+
+            sos = highpass_sos(self.model.highpass_hz, self.fs)
+            y = zero_phase(x.astype(np.float64), sos) if x.size > 1 else x
+            sf.write(path, y.astype(np.float32), self.fs, subtype="FLOAT")
             try:
-                result = self.analyse(path, model=self.model)
+                result = self.analyse(path, model=self.model, prefiltered=True)
             except HorolabError:
                 self.model = None
             else:
                 self.model = result.model or self.model
                 return result
+        sf.write(path, x, self.fs, subtype="FLOAT")
         self.relearned += 1
         result = self.analyse(path)
         self.model = result.model
@@ -168,10 +180,7 @@ class LiveMeter:
         path = Path(self._dir.name) / "stretch.wav"
         result, note = None, None
         try:
-            import soundfile as sf
-
-            sf.write(str(path), x, self.fs, subtype="FLOAT")
-            result = self._analyse(str(path))
+            result = self._analyse(x, str(path))
         except HorolabError as exc:
             note = str(exc)
         n_new = 0
