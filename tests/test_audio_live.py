@@ -118,3 +118,42 @@ def test_an_existing_log_needs_resume_or_force(monkeypatch, capsys, watch, tmp_p
     assert log.read_text() == "utc_s,time_s\n"
     rc = main(["listen", str(watch), "--log", str(log), "--resume"])
     assert rc == 2 and "not a beat log" in capsys.readouterr().err
+
+
+def test_live_meter_learns_the_watch_once_and_again_when_its_sound_changes(tmp_path):
+    import soundfile as sf
+
+    from horolab.audio import listen
+    from horolab.audio.live import LiveMeter
+
+    parts = []
+    for bph, seed in ((28800, 11), (21600, 12)):
+        wav = tmp_path / f"w{bph}.wav"
+        argv = ["synth-audio", str(wav), "--bph", str(bph), "--duration", "24", "--seed"]
+        argv += [str(seed), "--amplitude-deg", "280", "--lift-angle", "52"]
+        assert main(argv) == 0
+        parts.append(sf.read(wav, dtype="float32", always_2d=True)[0])
+    x = np.concatenate(parts)
+    updates = []
+    calls = []
+
+    def analyse(path, **kw):
+        calls.append(kw.get("model") is not None)
+        return listen(path, lift_angle_deg=52.0, progress=False, **kw)
+
+    meter = LiveMeter(44100, 0, 4.0, analyse, updates.append)
+    for i in range(0, x.shape[0], 8192):
+        meter.feed(x[i : i + 8192])
+    meter.finish()
+    meter.close()
+    # learned from the first stretch, and again once the other watch is heard; most
+    # updates use what was learned
+    assert 2 <= meter.relearned <= len(updates) // 2
+    assert sum(calls) >= len(updates) // 2
+    good = [u for u in updates if u.note is None]
+    assert len(good) >= len(updates) - 2
+    for u in good:  # every update measured right, before and after the change
+        truth = 28800 if u.elapsed_s <= 24 else 21600 if u.elapsed_s >= 32 else None
+        if truth is not None:
+            assert abs(u.beats_per_hour - truth) < 30
+            assert u.amplitude_deg is not None and abs(u.amplitude_deg / 280 - 1) < 0.02

@@ -74,6 +74,18 @@ def _num(x: Any) -> float | None:
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
+def _fits(result: Any) -> bool:
+    """Whether what was learned still matches the clock: both sides timed, few misses.
+
+    A model learned from a stretch that held two watches (or a change of position) may
+    match one side of the new sound only: the beat error is then missing and every
+    other beat missed, and the stretch is measured from scratch instead.
+    """
+    s = result.summary
+    slots = s.beats_found + s.beats_missed
+    return math.isfinite(s.beat_error_ms) and s.beats_missed <= 0.2 * slots
+
+
 class LiveMeter:
     """Feed it blocks; it measures a stretch every ``update_s`` seconds of audio.
 
@@ -162,10 +174,11 @@ class LiveMeter:
             try:
                 result = self.analyse(path, model=self.model, prefiltered=True)
             except HorolabError:
-                self.model = None
-            else:
+                result = None
+            if result is not None and _fits(result):
                 self.model = result.model or self.model
                 return result
+            self.model = None
         sf.write(path, x, self.fs, subtype="FLOAT")
         self.relearned += 1
         result = self.analyse(path)
