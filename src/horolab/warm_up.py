@@ -10,7 +10,8 @@ run that makes one group of variants compile (or load):
 * the fixed scheme's lane kernel for each escapement family (the relay, the other
   forms) and noise kind: the single-clock loop, the vector lanes and their parallel
   groups;
-* the Appendix A gas.
+* the Appendix A gas;
+* ``listen``'s zero-phase high-pass (:mod:`horolab.audio.iir`).
 """
 
 from __future__ import annotations
@@ -82,10 +83,24 @@ def _gas() -> None:
     simulate_gas(GasParams(steps=2000), seed=0, progress=False)
 
 
+def _audio() -> None:
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from .audio.dsp import highpass_sos, zero_phase, zero_phase_blocks
+
+    sos = highpass_sos(300.0, 44100)
+    x = np.zeros(1000)
+    zero_phase(x, sos)
+    list(zero_phase_blocks([SimpleNamespace(data=x), SimpleNamespace(data=x)], sos))
+
+
 def steps() -> list[Step]:
     """The warm-up's steps, in order."""
     out = [Step("event scheme (RK4 with events) and the limit-cycle search", _events)]
     out.append(Step("Appendix A gas", _gas))
+    out.append(Step("listen's zero-phase high-pass, one block and blocks in lanes", _audio))
     for fam, esc in _FAMILIES:
         for noise_label, noise in _NOISES:
             cfg = _config(esc, noise)
