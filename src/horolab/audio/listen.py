@@ -41,6 +41,24 @@ METHODS = ("robust", "paper")
 
 
 @dataclass(frozen=True)
+class ListenModel:
+    """What the robust method learned about a clock, to measure more of it quickly.
+
+    Attributes
+    ----------
+    beat_s : the beat interval found, s.
+    templates : the tick template of each side (+1, −1).
+    lift : the measurement whose sound templates time the lift (None: not resolved).
+    highpass_hz : the high-pass the templates were learned through, Hz.
+    """
+
+    beat_s: float
+    templates: dict[int, Any] = field(repr=False)
+    lift: LiftMeasurement | None = field(default=None, repr=False)
+    highpass_hz: float = RobustSettings().highpass_hz
+
+
+@dataclass(frozen=True)
 class ListenResult(Result):
     """A measured clock.
 
@@ -76,6 +94,7 @@ class ListenResult(Result):
     excerpt: Excerpt | None = field(default=None, repr=False)
     amplitude: AmplitudeSummary | None = None
     lift: LiftMeasurement | None = field(default=None, repr=False)
+    model: ListenModel | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
         """The summary with the file, channel, span and threshold: what ``--json`` prints."""
@@ -129,6 +148,8 @@ def listen(
     lift_angle_deg: float | None = None,
     calibre: str | None = None,
     lift: bool | LiftSettings = True,
+    model: ListenModel | None = None,
+    prefiltered: bool = False,
 ) -> ListenResult:
     """Measure the clock in a recording.
 
@@ -147,6 +168,12 @@ def listen(
     calibre : a calibre of :data:`horolab.audio.calibres.CALIBRES` whose lift angle to use.
     lift : measure the lift time of every beat (True, or :class:`LiftSettings`; False:
         skip it, no amplitude).
+    model : what an earlier measurement of the same clock learned (``result.model``,
+        robust method): its beat interval and templates are used instead of being
+        searched for and learned again — a live update (:mod:`.live`).
+    prefiltered : with ``model``: the recording is already high-passed through the
+        model's filter (a live stretch, filtered once for all passes), so the robust
+        method does not filter it again.
 
     Raises
     ------
@@ -178,7 +205,10 @@ def listen(
         st = settings if settings is not None else RobustSettings()
         if not isinstance(st, RobustSettings):
             raise HorolabError("settings for the robust method must be RobustSettings")
-        det = detect_robust(span, st, progress)
+        if prefiltered and model is not None:
+            st = replace(st, highpass_hz=0.0)
+        known = None if model is None else (model.beat_s, model.templates)
+        det = detect_robust(span, st, progress, known)
         threshold = None
     else:
         st = settings if settings is not None else PaperSettings()
@@ -200,7 +230,8 @@ def listen(
     if lift is not False and math.isfinite(summary.mean_period_s):
         lst = lift if isinstance(lift, LiftSettings) else LiftSettings()
         hp = st.highpass_hz if isinstance(st, RobustSettings) else RobustSettings().highpass_hz
-        lift_m = measure_lift(span, beats, hp, summary.mean_beat_interval_s, lst)
+        known_lift = None if model is None else model.lift
+        lift_m = measure_lift(span, beats, hp, summary.mean_beat_interval_s, lst, known_lift)
     amp_summary, amp = summarize_amplitude(
         lift_m, summary.mean_period_s, lift_angle_deg, calibre_name, beats.accepted
     )
@@ -223,6 +254,14 @@ def listen(
             )
     if lift_m is not None:
         beats = replace(beats, lift_time_s=lift_m.lift_time_s, amplitude_deg=amp)
+    learned = None
+    if det.templates is not None:
+        keep = lift_m if lift_m is not None and lift_m.templates is not None else None
+        if keep is None and model is not None:
+            keep = model.lift
+        beat_s = float(det.diagnostics["beat_estimate_s"])
+        hp_learned = model.highpass_hz if model is not None else float(st.highpass_hz)
+        learned = ListenModel(beat_s, det.templates, keep, hp_learned)
     return ListenResult(
         info=info,
         method=method,
@@ -238,4 +277,5 @@ def listen(
         excerpt=det.excerpt,
         amplitude=amp_summary,
         lift=lift_m,
+        model=learned,
     )
