@@ -63,10 +63,10 @@ def test_predicted_heating_time():
 
 @pytest.mark.parametrize(
     "changes",
-    [{"dt": 1e300}, {"dt": 1.0}, {"dt": 0.01, "initial_kT": 1e6}],
+    [{"dt": 1e300}, {"dt": 1e4}, {"dt": 0.01, "initial_kT": 1e6}],
 )
 def test_a_step_that_jumps_neighbours_is_refused(changes):
-    with pytest.raises(HorolabError, match=r"dt = .*mean gap.*use dt <=") as info:
+    with pytest.raises(HorolabError, match=r"dt = .*across the whole free length.*use dt <=") as info:
         GasParams(**changes)
     assert "\n" not in str(info.value)
 
@@ -75,7 +75,7 @@ def test_the_suggested_step_limit_is_accepted_and_just_above_refused():
     import re
 
     with pytest.raises(HorolabError) as info:
-        GasParams(dt=1.0)
+        GasParams(dt=1e4)
     limit = float(re.search(r"use dt <= ([0-9.e+-]+)", str(info.value)).group(1))
     GasParams(dt=limit * 0.99)
     with pytest.raises(HorolabError):

@@ -62,9 +62,11 @@ MAX_PARTICLES = 100_000
 #: about one hit per 30 steps, 3·10⁸ steps.
 MAX_WALL_HITS = 10_000_000
 
-#: The most a step may move a particle at the typical speed, as a fraction of the mean
-#: gap between neighbours (the paper's gas moves 0.09 of it).
-MAX_STEP_GAP_FRACTION = 0.5
+#: The most a step may move a particle at the typical speed, as a fraction of the free
+#: length between the walls (the paper's gas moves 0.008 of it). The contact rule
+#: resolves several collisions of a particle within one step, but not a particle that
+#: would cross the whole box.
+MAX_STEP_BOX_FRACTION = 1.0
 
 #: Kick distributions the model knows.
 KICKS = ("normal", "uniform")
@@ -140,20 +142,20 @@ class GasParams:
         self._check_step_resolves_contacts()
 
     def _check_step_resolves_contacts(self) -> None:
-        """A step must move a particle at the gas's typical speed by less than the mean
-        gap between neighbours (:data:`MAX_STEP_GAP_FRACTION` of it): the contact rule
-        orders one collision per pair per step, so a step that jumps several neighbours
-        gives a gas that is not the model's."""
+        """A step must not carry a particle at the gas's typical speed across the box
+        (:data:`MAX_STEP_BOX_FRACTION` of the free length): the contact rule sorts out
+        the collisions within a step, but such a step is no longer a time step of the
+        gas (``dt = 1e300`` would otherwise run, and give nonsense)."""
         kt = max(predicted_temperature(self), self.initial_kT)
         if not 0 < kt < math.inf:
             return
         move = self.dt * math.sqrt(kt)
-        gap = self.free_length / (self.n_particles + 1)
-        if not move <= MAX_STEP_GAP_FRACTION * gap:
+        box = MAX_STEP_BOX_FRACTION * self.free_length
+        if not move <= box:
             raise HorolabError(
                 f"dt = {self.dt!r}: a step moves a particle at the typical speed "
-                f"sqrt(kT) = {math.sqrt(kt):.3g} by {move:.3g}, more than "
-                f"{MAX_STEP_GAP_FRACTION:g} x the mean gap {gap:.3g}; use dt <= "
+                f"sqrt(kT) = {math.sqrt(kt):.3g} by {move:.3g}, across the whole free "
+                f"length {box:.3g} between the walls; use dt <= "
                 f"{_dt_limit(self):.3g} (or a slower gas)"
             )
 
@@ -249,12 +251,12 @@ def _dt_limit(params: GasParams) -> float:
     With kicks, kT ∝ dt^(-2/3), so the move dt·√kT grows as dt^(2/3): the bound is
     solved in closed form from the current step (and a fixed ``initial_kT``, linear).
     """
-    gap = MAX_STEP_GAP_FRACTION * params.free_length / (params.n_particles + 1)
+    box = MAX_STEP_BOX_FRACTION * params.free_length
     kt = predicted_temperature(params)
     limits = []
     if 0 < kt < math.inf:
         move = params.dt * math.sqrt(kt)
-        limits.append(params.dt * (gap / move) ** 1.5)
+        limits.append(params.dt * (box / move) ** 1.5)
     if params.initial_kT > 0:
-        limits.append(gap / math.sqrt(params.initial_kT))
+        limits.append(box / math.sqrt(params.initial_kT))
     return min(limits)
