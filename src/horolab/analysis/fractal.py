@@ -118,14 +118,22 @@ def _column_ranges(xs: np.ndarray, ys: np.ndarray, k: int) -> tuple[np.ndarray, 
     Interpolated edge values within ``_GRID_TOL`` of a grid line are taken to lie on it.
     """
     side = 1 << k
+    pmin, pmax = _point_extremes(xs, ys, k)
+    yb = _interp_from_left(np.arange(1, side) / side, xs, ys) * side
+    return _rows_from_ranges(pmin, pmax, yb, side)
+
+
+def _point_extremes(xs: np.ndarray, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest and highest data value in each of the 2**k columns (``+inf``/``-inf``
+    where a column holds no point); ``xs`` ascending."""
+    side = 1 << k
     col = _box_index(xs, k)
     starts = np.concatenate([[0], np.flatnonzero(col[1:] != col[:-1]) + 1])
     pmin = np.full(side, np.inf)
     pmax = np.full(side, -np.inf)
     pmin[col[starts]] = np.minimum.reduceat(ys, starts)
     pmax[col[starts]] = np.maximum.reduceat(ys, starts)
-    yb = _interp_from_left(np.arange(1, side) / side, xs, ys) * side
-    return _rows_from_ranges(pmin, pmax, yb, side)
+    return pmin, pmax
 
 
 def _rows_from_ranges(
@@ -168,12 +176,7 @@ def _count_segments(xs: np.ndarray, ys: np.ndarray, levels: int) -> np.ndarray:
         lo, hi = _column_ranges(xs, ys, k)
         out[k] = int(np.sum(hi - lo + 1))
     side = 1 << fine
-    col = _box_index(xs, fine)
-    starts = np.concatenate([[0], np.flatnonzero(col[1:] != col[:-1]) + 1])
-    pmin = np.full(side, np.inf)
-    pmax = np.full(side, -np.inf)
-    pmin[col[starts]] = np.minimum.reduceat(ys, starts)
-    pmax[col[starts]] = np.maximum.reduceat(ys, starts)
+    pmin, pmax = _point_extremes(xs, ys, fine)
     yb_fine = _interp_from_left(np.arange(1, side) / side, xs, ys)
     for k in range(fine, -1, -1):
         step = 1 << (fine - k)
