@@ -494,6 +494,27 @@ def why_dimension(series: str) -> Callable[[list[Numbers]], str]:
     return why
 
 
+def _linear_in_region2(q: int) -> Claim:
+    """The claim that N is linear in ΔS in region 2, on the curve of quality factor ``q``."""
+    curve = f"Q={q}"
+    return Claim(
+        "accuracy-vs-entropy",
+        f"N is linear in ΔS in region 2 (Q = {q})",
+        "linear",
+        "simulation",
+        (
+            Part(
+                "slope",
+                slope(curve),
+                Within(1.0, 1.0, SLOPE_PRECISION),
+                "log–log slope of N against ΔS in region 2 (region 3 split off by a "
+                "bootstrapped sup-F breakpoint test)",
+            ),
+        ),
+        why_not=why_slope(curve),
+    )
+
+
 CLAIMS: list[Claim] = [
     Claim(
         "period-vs-torque",
@@ -511,38 +532,8 @@ CLAIMS: list[Claim] = [
         ),
         why_not=WHY_WIDTH,
     ),
-    Claim(
-        "accuracy-vs-entropy",
-        "N is linear in ΔS in region 2 (Q = 4000)",
-        "linear",
-        "simulation",
-        (
-            Part(
-                "slope",
-                slope("Q=4000"),
-                Within(1.0, 1.0, SLOPE_PRECISION),
-                "log–log slope of N against ΔS in region 2 (region 3 split off by a "
-                "bootstrapped sup-F breakpoint test)",
-            ),
-        ),
-        why_not=why_slope("Q=4000"),
-    ),
-    Claim(
-        "accuracy-vs-entropy",
-        "N is linear in ΔS in region 2 (Q = 1000)",
-        "linear",
-        "simulation",
-        (
-            Part(
-                "slope",
-                slope("Q=1000"),
-                Within(1.0, 1.0, SLOPE_PRECISION),
-                "log–log slope of N against ΔS in region 2 (region 3 split off by a "
-                "bootstrapped sup-F breakpoint test)",
-            ),
-        ),
-        why_not=why_slope("Q=1000"),
-    ),
+    _linear_in_region2(4000),
+    _linear_in_region2(1000),
     Claim(
         "accuracy-vs-entropy",
         "Q = 1000 has about 4× smaller accuracy than Q = 4000",
