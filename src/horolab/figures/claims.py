@@ -515,6 +515,28 @@ def _linear_in_region2(q: int) -> Claim:
     )
 
 
+def _converges_to(model: str, d: float, rival: float, what: str) -> Claim:
+    """The claim that D of the ``model`` noise converges to the paper's ``d``, nearer it
+    than the ``rival`` value the paper gives for the other noise."""
+    return Claim(
+        "dimension-vs-length",
+        f"{model} noise: D converges to ≈ {d:g}",
+        f"≈ {d:g}",
+        "simulation",
+        (
+            Part(
+                "D",
+                dimension(model),
+                Nearer(d, rival, 0.035),
+                what,
+                fmt=".3f",
+                needs_seeds="window spread is not a standard error",
+            ),
+        ),
+        why_not=why_dimension(model),
+    )
+
+
 CLAIMS: list[Claim] = [
     Claim(
         "period-vs-torque",
@@ -736,41 +758,19 @@ CLAIMS: list[Claim] = [
         "simulation",
         custom=starts_at_one,
     ),
-    Claim(
-        "dimension-vs-length",
-        "Maxwell–Boltzmann noise: D converges to ≈ 1.2",
-        "≈ 1.2",
-        "simulation",
-        (
-            Part(
-                "D",
-                dimension("Maxwell–Boltzmann"),
-                Nearer(1.2, 1.27, 0.035),
-                "converged box-counting D (points cover) of the MB model, nearer the paper's "
-                "1.2 than its 1.27 for Gaussian noise",
-                fmt=".3f",
-                needs_seeds="window spread is not a standard error",
-            ),
-        ),
-        why_not=why_dimension("Maxwell–Boltzmann"),
+    _converges_to(
+        "Maxwell–Boltzmann",
+        1.2,
+        1.27,
+        "converged box-counting D (points cover) of the MB model, nearer the paper's "
+        "1.2 than its 1.27 for Gaussian noise",
     ),
-    Claim(
-        "dimension-vs-length",
-        "Gaussian noise: D converges to ≈ 1.27",
-        "≈ 1.27",
-        "simulation",
-        (
-            Part(
-                "D",
-                dimension("Gaussian"),
-                Nearer(1.27, 1.2, 0.035),
-                "converged box-counting D (points cover) with white Gaussian noise, nearer "
-                "the paper's 1.27 than its 1.2 for Maxwell–Boltzmann noise",
-                fmt=".3f",
-                needs_seeds="window spread is not a standard error",
-            ),
-        ),
-        why_not=why_dimension("Gaussian"),
+    _converges_to(
+        "Gaussian",
+        1.27,
+        1.2,
+        "converged box-counting D (points cover) with white Gaussian noise, nearer "
+        "the paper's 1.27 than its 1.2 for Maxwell–Boltzmann noise",
     ),
     Claim(
         "dimension-vs-length",
