@@ -52,6 +52,19 @@ C_TIME, C_EIN, C_EDISS, C_ENOISE, C_AMAX, C_AMIN, C_OMEGA = range(7)
 C_COLS = 7
 
 
+@njit(cache=True, nogil=True, inline="always")
+def hermite_at(y0, y1, d0, d1, dt, th):
+    """The cubic Hermite interpolant through (y0, d0), (y1, d1) over a step dt, at θ."""
+    t2 = th * th
+    t3 = t2 * th
+    return (
+        (2.0 * t3 - 3.0 * t2 + 1.0) * y0
+        + (t3 - 2.0 * t2 + th) * dt * d0
+        + (-2.0 * t3 + 3.0 * t2) * y1
+        + (t3 - t2) * dt * d1
+    )
+
+
 @njit(cache=True, nogil=True)
 def hermite_root(y0, y1, d0, d1, dt, level):
     """θ ∈ [0, 1] where the cubic Hermite interpolant through (y0, d0), (y1, d1) equals level."""
@@ -60,14 +73,7 @@ def hermite_root(y0, y1, d0, d1, dt, level):
     th = min(max(th, 0.0), 1.0)
     for _ in range(6):
         t2 = th * th
-        t3 = t2 * th
-        p = (
-            (2.0 * t3 - 3.0 * t2 + 1.0) * y0
-            + (t3 - 2.0 * t2 + th) * dt * d0
-            + (-2.0 * t3 + 3.0 * t2) * y1
-            + (t3 - t2) * dt * d1
-            - level
-        )
+        p = hermite_at(y0, y1, d0, d1, dt, th) - level
         dp = (
             (6.0 * t2 - 6.0 * th) * (y0 - y1)
             + (3.0 * t2 - 4.0 * th + 1.0) * dt * d0

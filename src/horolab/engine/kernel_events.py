@@ -52,6 +52,7 @@ from .kernel import (
     RELAY,
     SIN,
     STEP,
+    hermite_at,
     hermite_root,
     hermite_slope,
 )
@@ -81,41 +82,16 @@ def rk4(a, w, h, k, c, f):
 
 
 @njit(cache=True, nogil=True)
-def omega_at(w0, w1, g0, g1, h, th):
-    """ω on its cubic Hermite interpolant (derivatives g = ω') at fraction θ."""
-    t2 = th * th
-    t3 = t2 * th
-    return (
-        (2.0 * t3 - 3.0 * t2 + 1.0) * w0
-        + (t3 - 2.0 * t2 + th) * h * g0
-        + (-2.0 * t3 + 3.0 * t2) * w1
-        + (t3 - t2) * h * g1
-    )
-
-
-@njit(cache=True, nogil=True)
 def omega_root(w0, w1, g0, g1, h):
     """θ where the Hermite interpolant of ω vanishes (a turning point)."""
     return hermite_root(w0, w1, g0, g1, h, 0.0)
 
 
 @njit(cache=True, nogil=True)
-def alpha_at(a0, a1, w0, w1, h, th):
-    t2 = th * th
-    t3 = t2 * th
-    return (
-        (2.0 * t3 - 3.0 * t2 + 1.0) * a0
-        + (t3 - 2.0 * t2 + th) * h * w0
-        + (-2.0 * t3 + 3.0 * t2) * a1
-        + (t3 - t2) * h * w1
-    )
-
-
-@njit(cache=True, nogil=True)
 def dissipation(gamma, w0, w1, g0, g1, h, th):
     """γ ∫ω² dt over [0, θh] of the segment, Simpson on the Hermite interpolant of ω."""
-    wm = omega_at(w0, w1, g0, g1, h, 0.5 * th)
-    we = omega_at(w0, w1, g0, g1, h, th)
+    wm = hermite_at(w0, w1, g0, g1, h, 0.5 * th)
+    we = hermite_at(w0, w1, g0, g1, h, th)
     return gamma * th * h / 6.0 * (w0 * w0 + 4.0 * wm * wm + we * we)
 
 
@@ -132,7 +108,7 @@ def segment(acc, t0, a0, w0, h, k, c, gamma, inv_i, m, xi, cross, nc):
     # turning points
     if (w0 > 0.0 and w1 <= 0.0) or (w0 < 0.0 and w1 >= 0.0):
         th = omega_root(w0, w1, g0, g1, h)
-        a_ext = alpha_at(a0, a1, w0, w1, h, th)
+        a_ext = hermite_at(a0, a1, w0, w1, h, th)
         if w0 > 0.0:
             acc[3] = max(acc[3], a_ext)
         else:
