@@ -284,6 +284,29 @@ def pack_lanes(
     return S, RS, table
 
 
+class _Records:
+    """The records of ``m`` clocks gathered block by block, as both schemes gather
+    them: each clock's crossings up to its need (counted in ``n_cross`` and reported
+    to ``progress``), and its ticks."""
+
+    def __init__(self, m: int, progress) -> None:
+        self.cross: list[list[np.ndarray]] = [[] for _ in range(m)]
+        self.ticks: list[list[np.ndarray]] = [[] for _ in range(m)]
+        self.n_cross = np.zeros(m, dtype=np.int64)
+        self.progress = progress
+
+    def add(self, i: int, need, cross: np.ndarray, ticks: np.ndarray) -> None:
+        """Clock i's new crossing rows (the first it still needs of them) and tick rows."""
+        rows = cross[: int(need - self.n_cross[i])]
+        if len(rows):
+            self.cross[i].append(rows.copy())
+            self.n_cross[i] += len(rows)
+            if self.progress is not None:
+                self.progress.update(len(rows))
+        if len(ticks):
+            self.ticks[i].append(ticks.copy())
+
+
 def _run_lanes(
     clocks: list[Clock],
     need: np.ndarray,
@@ -321,9 +344,7 @@ def _run_lanes(
     nt = np.zeros(lanes, dtype=np.int64)
     group_of = np.searchsorted(bounds, lane // w, side="right") - 1
     dts = np.array([cl.integration.dt_s for cl in clocks])
-    cross_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
-    tick_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
-    n_cross = np.zeros(m, dtype=np.int64)
+    rec = _Records(m, progress)
     active = np.ones(m, dtype=np.bool_)
     period_steps = _period_steps(clocks, a0)
     while active.any():
@@ -331,7 +352,7 @@ def _run_lanes(
         g_active[group_of[active]] = True
         # near the end, ask for about the steps the slowest clock still needs (the lanes
         # of a group all step together: steps past a clock's last crossing are wasted)
-        left = _steps_left(need - n_cross, period_steps)[active]
+        left = _steps_left(need - rec.n_cross, period_steps)[active]
         n_steps = int(min(block_steps, left.max()))
         args = (code, kn0.code, kn0.raw, widths)
         tail = (S, RS, table, cross, ticks, nc, nt)
@@ -343,22 +364,14 @@ def _run_lanes(
             q = lane[i]
             n_i, t_i = int(nc[q]), int(nt[q])
             limit_s = max_steps[i] * dts[i]
-            if n_i:
-                rows = cross[q, :n_i]
-                rows = rows[rows[:, K.C_TIME] < limit_s][: int(need[i] - n_cross[i])]
-                if len(rows):
-                    cross_parts[i].append(rows.copy())
-                    n_cross[i] += len(rows)
-                    if progress is not None:
-                        progress.update(len(rows))
-            if t_i:
-                tick_parts[i].append(ticks[q, :t_i].copy())
-            if n_cross[i] >= need[i] or steps[group_of[i]] >= max_steps[i]:
+            rows = cross[q, :n_i]
+            rec.add(i, need[i], rows[rows[:, K.C_TIME] < limit_s], ticks[q, :t_i])
+            if rec.n_cross[i] >= need[i] or steps[group_of[i]] >= max_steps[i]:
                 active[i] = False
         nc[:] = 0
         nt[:] = 0
     return [
-        _raw_run(cross_parts[i], tick_parts[i], need[i], n_cross[i], max_steps[i], dts[i], a0[i])
+        _raw_run(rec.cross[i], rec.ticks[i], need[i], rec.n_cross[i], max_steps[i], dts[i], a0[i])
         for i in range(m)
     ]
 
@@ -414,14 +427,12 @@ def _run_events(
     cross = np.empty((m, cap, K.C_COLS))
     ticks = np.empty((m, 4 * cap, 2))
     raw = np.zeros((m, block_steps))
-    cross_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
-    tick_parts: list[list[np.ndarray]] = [[] for _ in range(m)]
-    n_cross = np.zeros(m, dtype=np.int64)
+    rec = _Records(m, progress)
     active = np.ones(m, dtype=np.bool_)
     period_steps = _period_steps(clocks, a0)
     while active.any():
         n_raw = np.zeros(m, dtype=np.int64)
-        left = _steps_left(need - n_cross, period_steps)
+        left = _steps_left(need - rec.n_cross, period_steps)
         for i in np.flatnonzero(active):
             # about the steps still needed: noise drawn and steps integrated past the
             # last needed crossing are wasted (results do not depend on block sizes)
@@ -435,21 +446,14 @@ def _run_events(
             many(groups, busy, offset, n_raw, raw, (st, ist), pars, noise, (cross, ticks))
             for i in np.flatnonzero(busy):
                 nc, nt = int(ist[i, K.NCROSS]), int(ist[i, K.NTICK])
-                if nc:
-                    take = min(nc, int(need[i] - n_cross[i]))
-                    cross_parts[i].append(cross[i, :take].copy())
-                    n_cross[i] += take
-                    if progress is not None:
-                        progress.update(take)
-                if nt:
-                    tick_parts[i].append(ticks[i, :nt].copy())
+                rec.add(i, need[i], cross[i, :nc], ticks[i, :nt])
                 ist[i, K.NCROSS] = 0
                 ist[i, K.NTICK] = 0
-                if n_cross[i] >= need[i]:
+                if rec.n_cross[i] >= need[i]:
                     active[i] = False
         active &= ist[:, K.STEP] < max_steps
     runs = []
     for i in range(m):
-        cr, tk = _joined(cross_parts[i], tick_parts[i])
-        runs.append(RawRun(cr, tk, int(ist[i, K.STEP]), bool(n_cross[i] >= need[i]), a0[i]))
+        cr, tk = _joined(rec.cross[i], rec.ticks[i])
+        runs.append(RawRun(cr, tk, int(ist[i, K.STEP]), bool(rec.n_cross[i] >= need[i]), a0[i]))
     return runs
