@@ -674,93 +674,34 @@ def _make_kernels(fcode: int, ncode: int) -> Kernels:
     tag = f"{'relay' if relay else f'esc{fcode}'}_{_NOISE_NAMES[ncode]}"
     # the escapement code, the noise code and its raw kind are constants of each
     # closure (free variables), so numba prunes the branches of the other variants
-    # (the ``code`` argument is the same number, for the callers' one signature)
-    if relay:
+    # (the ``code`` argument is the same number, for the callers' one signature); so
+    # is ``rflag``, 1 for the relay, which alone has the wide loop
+    rflag = 1 if relay else 0
 
-        def one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
-            prefer_wide_vectors()
-            return _run_one(1, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
+    def one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+        prefer_wide_vectors()
+        return _run_one(fcode, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
 
-        def lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
-            prefer_wide_vectors()
-            return _run(
-                1,
-                1,
-                ncode,
-                raw_kind,
-                widths,
-                c_lo,
-                c_hi,
-                step0,
-                n_steps,
-                S,
-                RS,
-                table,
-                cross,
-                ticks,
-                nc,
-                nt,
-            )
-
-    else:
-
-        def one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
-            prefer_wide_vectors()
-            return _run_one(
-                fcode, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt
-            )
-
-        def lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
-            prefer_wide_vectors()
-            return _run(
-                0,
-                fcode,
-                ncode,
-                raw_kind,
-                widths,
-                c_lo,
-                c_hi,
-                step0,
-                n_steps,
-                S,
-                RS,
-                table,
-                cross,
-                ticks,
-                nc,
-                nt,
-            )
+    def lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+        prefer_wide_vectors()
+        return _run(
+            rflag, fcode, ncode, raw_kind, widths, c_lo, c_hi, step0,
+            n_steps, S, RS, table, cross, ticks, nc, nt,
+        )  # fmt: skip
 
     one_k = njit(**_FLAGS)(_named(one, f"one_{tag}"))
     lanes_k = njit(**_FLAGS)(_named(lanes, f"lanes_{tag}"))
 
     # (the groups inline the lanes' loop nest rather than call ``lanes_k``: a compiled
     # function in a closure would change numba's cache key in every process)
-    if relay:
-
-        def groups(
-            bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt
-        ):
-            prefer_wide_vectors()
-            for g in prange(bounds.shape[0] - 1):
-                if active[g]:
-                    steps[g] += _run(
-                        1, 1, ncode, raw_kind, widths, bounds[g], bounds[g + 1], steps[g],
-                        n_steps, S, RS, table, cross, ticks, nc, nt,
-                    )  # fmt: skip
-
-    else:
-
-        def groups(
-            bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt
-        ):
-            prefer_wide_vectors()
-            for g in prange(bounds.shape[0] - 1):
-                if active[g]:
-                    steps[g] += _run(
-                        0, fcode, ncode, raw_kind, widths, bounds[g], bounds[g + 1], steps[g],
-                        n_steps, S, RS, table, cross, ticks, nc, nt,
-                    )  # fmt: skip
+    def groups(bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt):
+        prefer_wide_vectors()
+        for g in prange(bounds.shape[0] - 1):
+            if active[g]:
+                steps[g] += _run(
+                    rflag, fcode, ncode, raw_kind, widths, bounds[g], bounds[g + 1], steps[g],
+                    n_steps, S, RS, table, cross, ticks, nc, nt,
+                )  # fmt: skip
 
     groups_k = njit(cache=True, nogil=True, parallel=True, error_model="numpy")(
         _named(groups, f"groups_{tag}")
