@@ -65,8 +65,9 @@ def test_predicted_heating_time():
     "changes",
     [{"dt": 1e300}, {"dt": 1e4}, {"dt": 0.01, "initial_kT": 1e6}],
 )
-def test_a_step_that_jumps_neighbours_is_refused(changes):
-    with pytest.raises(HorolabError, match=r"dt = .*across the whole free length.*use dt <=") as info:
+def test_a_step_that_crosses_the_box_is_refused(changes):
+    refused = r"dt = .*across the whole free length.*use dt <="
+    with pytest.raises(HorolabError, match=refused) as info:
         GasParams(**changes)
     assert "\n" not in str(info.value)
 
