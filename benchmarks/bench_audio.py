@@ -377,7 +377,7 @@ def stream(folder: Path) -> dict:
                 "peak RSS (MB)": d["rss_mb"],
                 "updates": d["updates"],
                 "beats found": d["beats"],
-                "max |Δt| vs batch (s)": float(np.max(np.abs(times[label] - base)))
+                "max abs Δt vs batch (s)": float(np.max(np.abs(times[label] - base)))
                 if same
                 else "different beats",
                 "rate (s/day, true 5)": d["rate"],
@@ -395,7 +395,7 @@ def stream(folder: Path) -> dict:
         "the watch from its first stretch (beat, tick and sound templates) and measures "
         "every later stretch with them. 'CPU' is the process's user + system time, which "
         "other work on the machine inflates less than wall time; the load average was "
-        f"{load:.1f} at the end of the run. 'max |Δt|' compares every beat time with the "
+        f"{load:.1f} at the end of the run. 'max abs Δt' compares every beat time with the "
         "batch run's."
     )
     return {"title": "streams: standard input and live mode, 1 hour", "rows": rows, "notes": notes}
