@@ -72,6 +72,9 @@ def run() -> list[dict]:
 
     periods = 500
     t0 = time.perf_counter()
+    simulate(clock, periods=5, seed=2)  # every kernel simulate() uses, compiled or loaded
+    t_sim_jit = time.perf_counter() - t0
+    t0 = time.perf_counter()
     r = simulate(clock, periods=periods, seed=1)
     t_sim = time.perf_counter() - t0
     steps_sim = r.raw.steps
@@ -117,8 +120,10 @@ def run() -> list[dict]:
         },
     ]
     notes = (
-        f"First kernel call (JIT compilation or load from numba's cache): {first_call:.2f} s, "
-        "not included above. fig5 preset: grasshopper, white noise 0.1 Ncm, Δt = 20 µs; "
+        f"First kernel call (JIT compilation or load from numba's cache): {first_call:.2f} s; "
+        f"simulate()'s first call (its other kernels: the limit-cycle search): "
+        f"{t_sim_jit:.2f} s; neither included above. "
+        "fig5 preset: grasshopper, white noise 0.1 Ncm, Δt = 20 µs; "
         f"a 10⁴-period run (≈10⁹ steps) takes ≈ {1e9 * t_sim / steps_sim:.0f} s "
         "at the simulate() rate. One clock runs the lane kernel's scalar loop; ensembles "
         "(next section) fill SIMD lanes."
