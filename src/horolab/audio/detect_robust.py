@@ -25,7 +25,7 @@ Steps (each streaming over the file in bounded blocks, or reading short pieces):
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -52,12 +52,12 @@ from .dsp import (
     zero_phase_blocks,
 )
 from .read import Excerpt, Span, iter_blocks, read_frames, read_from
-from .template import Template, align, onset_index
+from .template import GateSettings, Template, align, onset_index
 from .track import Track, TrackSettings, track_beats
 
 
 @dataclass(frozen=True)
-class RobustSettings:
+class RobustSettings(GateSettings):
     """Tuning of the robust method (times in s, frequencies in Hz).
 
     Attributes
@@ -93,15 +93,8 @@ class RobustSettings:
     coarse_slack_s: float = 0.003
     search_fraction: float = 0.08
     max_search_s: float = 0.25
-    onset_levels: tuple[float, float] = (0.2, 0.4)
-    min_quality_fraction: float = 0.6
-    min_quality: float = 0.2
-    amplitude_range: tuple[float, float] = (0.25, 4.0)
     outlier_sigma: float = 5.0
     track: TrackSettings = field(default_factory=TrackSettings)
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 @dataclass(frozen=True)

@@ -70,34 +70,24 @@ def _kernel():
                 a01, a02 = sos[0, 4], sos[0, 5]
                 b10, b11, b12 = sos[1, 0], sos[1, 1], sos[1, 2]
                 a11, a12 = sos[1, 4], sos[1, 5]
-                # forward, from the steady state of the first sample
-                e = ext[0]
-                z00, z01 = zi[0, 0] * e, zi[0, 1] * e
-                z10, z11 = zi[1, 0] * e, zi[1, 1] * e
-                for i in range(m):
-                    xc = ext[i]
-                    xn = b00 * xc + z00
-                    z00 = b01 * xc - a01 * xn + z01
-                    z01 = b02 * xc - a02 * xn
-                    xc = xn
-                    xn = b10 * xc + z10
-                    z10 = b11 * xc - a11 * xn + z11
-                    z11 = b12 * xc - a12 * xn
-                    ext[i] = xn
-                # backward, from the steady state of the last output
-                e = ext[m - 1]
-                z00, z01 = zi[0, 0] * e, zi[0, 1] * e
-                z10, z11 = zi[1, 0] * e, zi[1, 1] * e
-                for i in range(m - 1, -1, -1):
-                    xc = ext[i]
-                    xn = b00 * xc + z00
-                    z00 = b01 * xc - a01 * xn + z01
-                    z01 = b02 * xc - a02 * xn
-                    xc = xn
-                    xn = b10 * xc + z10
-                    z10 = b11 * xc - a11 * xn + z11
-                    z11 = b12 * xc - a12 * xn
-                    ext[i] = xn
+                # forward from the steady state of the first sample, then backward
+                # from that of the last output (the branch on the direction is
+                # invariant in the loop, which the compiler takes out of it)
+                for direction in range(2):
+                    e = ext[0] if direction == 0 else ext[m - 1]
+                    z00, z01 = zi[0, 0] * e, zi[0, 1] * e
+                    z10, z11 = zi[1, 0] * e, zi[1, 1] * e
+                    for j in range(m):
+                        i = j if direction == 0 else m - 1 - j
+                        xc = ext[i]
+                        xn = b00 * xc + z00
+                        z00 = b01 * xc - a01 * xn + z01
+                        z01 = b02 * xc - a02 * xn
+                        xc = xn
+                        xn = b10 * xc + z10
+                        z10 = b11 * xc - a11 * xn + z11
+                        z11 = b12 * xc - a12 * xn
+                        ext[i] = xn
             else:
                 z = np.empty((ns, 2))
                 for direction in range(2):

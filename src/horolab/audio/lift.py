@@ -46,7 +46,7 @@ from .beats import BeatTable
 from .detect_robust import _read_pieces, _time_group
 from .dsp import highpass_settle_s, highpass_sos, zero_phase_blocks
 from .read import Span, iter_blocks
-from .template import Template, align, onset_index
+from .template import GateSettings, Template, align, onset_index
 
 #: Lift angles accepted, degrees: (0, MAX_LIFT_ANGLE_DEG].
 MAX_LIFT_ANGLE_DEG = 120.0
@@ -90,7 +90,7 @@ def lift_from_amplitude(amplitude_deg: float, period_s: float, lift_angle_deg: f
 
 
 @dataclass(frozen=True)
-class LiftSettings:
+class LiftSettings(GateSettings):
     """Tuning of the lift-time measurement (times in s).
 
     Attributes
@@ -127,13 +127,6 @@ class LiftSettings:
     slack_fraction: float = 0.15
     consistency_fraction: float = 0.05
     consistency_share: float = 0.8
-    onset_levels: tuple[float, float] = (0.2, 0.4)
-    min_quality_fraction: float = 0.6
-    min_quality: float = 0.2
-    amplitude_range: tuple[float, float] = (0.25, 4.0)
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 #: Per side: templates of the first and last sound, and their offsets from the beat, samples.

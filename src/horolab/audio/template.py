@@ -11,7 +11,8 @@ extrapolated back along the rising edge to where it would start from zero.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from scipy import signal
@@ -20,6 +21,31 @@ from .dsp import fractional_shift, interpolated_peaks, sliding_correlation, slid
 
 #: Up-sampling factor used to locate the onset of a template.
 ONSET_UPSAMPLE = 16
+
+
+@dataclass(frozen=True)
+class GateSettings:
+    """How a sound is timed against its template and accepted: the part of the settings
+    the beats (:class:`~horolab.audio.detect_robust.RobustSettings`) and the lift
+    (:class:`~horolab.audio.lift.LiftSettings`) share.
+
+    Attributes
+    ----------
+    onset_levels : the onset is where the line through the crossings of these fractions
+        of the peak on the sound's first rising edge reaches zero.
+    min_quality_fraction, min_quality : the gate — normalised correlation must reach
+        ``max(min_quality, min_quality_fraction · template quality)``.
+    amplitude_range : the gate — matched amplitude relative to the template.
+    """
+
+    onset_levels: tuple[float, float] = (0.2, 0.4)
+    min_quality_fraction: float = 0.6
+    min_quality: float = 0.2
+    amplitude_range: tuple[float, float] = (0.25, 4.0)
+
+    def to_dict(self) -> dict[str, Any]:
+        """All the settings, by name."""
+        return asdict(self)
 
 
 @dataclass(frozen=True)
