@@ -233,20 +233,8 @@ def build_templates(
             raise HorolabError("no detectable beat: too few complete ticks to learn their sound")
         al = align(segs, slack, length)
         onset = onset_index(al.apply(raw, slack), st.onset_levels, quiet_samples=int(0.4 * pre))
-        tmpl = al.template
-        # typical normalised correlation of the ticks with the template
-        rows = al.apply_rows(segs, slack)
-        num = rows @ tmpl
-        den = np.linalg.norm(tmpl) * np.sqrt(np.maximum(np.sum(rows**2, axis=1), 1e-300))
-        out[parity] = Template(
-            side=0,
-            samples=tmpl,
-            reference=pre,
-            onset=onset,
-            quality=float(np.median(num / den)),
-            ticks=int(segs.shape[0]),
-            envelope_amplitude=med,
-        )
+        # its quality: the typical normalised correlation of the ticks with it
+        out[parity] = al.to_template(segs, slack, pre, onset, med)
     return out
 
 

@@ -341,19 +341,7 @@ def _sound_template(
     src = al.apply(raw, slack) if sos is not None else al.template
     quiet = int(0.4 * pre) if quiet_before else 0
     onset = onset_index(src, st.onset_levels, quiet)
-    tmpl = al.template
-    rows = al.apply_rows(segs, slack)
-    num = rows @ tmpl
-    den = np.linalg.norm(tmpl) * np.sqrt(np.maximum(np.sum(rows**2, axis=1), 1e-300))
-    return Template(
-        side=0,
-        samples=tmpl,
-        reference=pre,
-        onset=onset,
-        quality=float(np.median(num / den)),
-        ticks=int(segs.shape[0]),
-        envelope_amplitude=float(np.max(np.abs(tmpl))),
-    )
+    return al.to_template(segs, slack, pre, onset, float(np.max(np.abs(al.template))))
 
 
 def _time_sounds(

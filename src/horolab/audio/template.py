@@ -144,6 +144,37 @@ class Alignment:
         """Average other rows (e.g. the unfiltered signal) with the same shifts."""
         return self.apply_rows(rows, slack).mean(axis=0)
 
+    def to_template(
+        self,
+        segments: np.ndarray,
+        slack: int,
+        reference: int,
+        onset: float,
+        envelope_amplitude: float,
+    ) -> Template:
+        """The :class:`Template` of this average, its quality the median normalised
+        correlation of the aligned ``segments`` (those :func:`align` was given) with it.
+
+        Parameters
+        ----------
+        segments : the rows that were aligned.
+        slack : the slack they were aligned with, samples.
+        reference, onset, envelope_amplitude : as in :class:`Template`.
+        """
+        tmpl = self.template
+        rows = self.apply_rows(segments, slack)
+        num = rows @ tmpl
+        den = np.linalg.norm(tmpl) * np.sqrt(np.maximum(np.sum(rows**2, axis=1), 1e-300))
+        return Template(
+            side=0,
+            samples=tmpl,
+            reference=reference,
+            onset=onset,
+            quality=float(np.median(num / den)),
+            ticks=int(segments.shape[0]),
+            envelope_amplitude=envelope_amplitude,
+        )
+
 
 def align(segments: np.ndarray, slack: int, length: int, iterations: int = 3) -> Alignment:
     """Align the rows of ``segments`` to their common shape and average them.
