@@ -251,3 +251,22 @@ def test_fit_reads_a_recording(small_clock, tmp_path, capsys):
     assert out["method"]["periods"] >= 250
     std = out["parameters"]["noise.std_Nm"]
     assert std["ci_low"] <= 0.01 <= std["ci_high"]
+
+
+@pytest.mark.parametrize(
+    "sizes, needle",
+    [
+        ({"gof_replicas": -1}, "gof_replicas = -1"),
+        ({"gof_replicas": 2.5}, "gof_replicas = 2.5"),
+        ({"twins": 1}, "twins = 1"),
+        ({"walkers": 10**6}, "walkers"),
+        ({"steps": "many"}, "steps"),
+    ],
+)
+def test_fit_refuses_sizes_outside_their_limits(sizes, needle):
+    from horolab.errors import HorolabError
+
+    periods = np.random.default_rng(1).normal(2.0, 1e-5, 300)
+    with pytest.raises(HorolabError, match=needle) as info:
+        fit(periods, _config(), simulate_twin=False, **sizes)
+    assert "\n" not in str(info.value)

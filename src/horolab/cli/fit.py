@@ -76,13 +76,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _check_args(args: argparse.Namespace) -> None:
     from ..analysis._validate import PERIOD_RANGE_S
+    from ..fit.api import SIZE_LIMITS
     from ..sweep.executors import available_cores
     from ..validate import count, in_range
 
     check_seed("--seed", args.seed)
-    count("--twins", args.twins, 2, 100_000)
-    count("--steps", args.steps, 2, 1_000_000)
-    count("--walkers", args.walkers, 2, 10_000)
+    for name in ("twins", "steps", "walkers"):
+        count(f"--{name}", getattr(args, name), *SIZE_LIMITS[name])
     count("--ticks-per-period", args.ticks_per_period, 1, 1_000_000)
     if args.workers is not None:  # more processes than cores only slow each other down
         count("--workers", args.workers, 1, 8 * available_cores())

@@ -39,6 +39,7 @@ from ..config import clock_from_config, clock_to_config
 from ..errors import HorolabError
 from ..model import Clock
 from ..seeds import seed_record, seed_sequence
+from ..validate import count
 from .lna import LinearPeriodModel, Periodogram, linear_period_model, validity
 from .params import FreeParameter, clip_inside, free_parameters, get_value, with_values
 from .statistics import adev_factors, period_statistics
@@ -55,6 +56,13 @@ EDGE_FRACTION = 0.10
 GOF_BANDS = 16
 #: Bootstrap series that give the goodness-of-fit test its law.
 GOF_REPLICAS = 199
+#: Allowed (least, most) of each size :func:`fit` takes (the command line's too).
+SIZE_LIMITS = {
+    "twins": (2, 100_000),
+    "steps": (2, 1_000_000),
+    "walkers": (2, 10_000),
+    "gof_replicas": (0, 100_000),
+}
 
 
 @dataclass(frozen=True)
@@ -426,10 +434,13 @@ def fit(
     Raises
     ------
     HorolabError
-        Too few or invalid periods, a key the model lacks, a range the key does not
-        allow, or a model without a steady swing.
+        Too few or invalid periods, a size outside :data:`SIZE_LIMITS`, a key the model
+        lacks, a range the key does not allow, or a model without a steady swing.
     """
     t_start = time.perf_counter()
+    sizes = {"twins": twins, "steps": steps, "walkers": walkers, "gof_replicas": gof_replicas}
+    for name, value in sizes.items():
+        count(name, value, *SIZE_LIMITS[name])
     p = check_periods(periods_s)
     if isinstance(config, Clock):
         config = clock_to_config(config)

@@ -139,9 +139,9 @@ class GasParams:
                 f"{self.n_particles} particles of diameter {self.diameter} do not fit "
                 f"between walls {self.length} apart: need n_particles * diameter < length"
             )
-        self._check_step_resolves_contacts()
+        self._check_step_stays_in_box()
 
-    def _check_step_resolves_contacts(self) -> None:
+    def _check_step_stays_in_box(self) -> None:
         """A step must not carry a particle at the gas's typical speed across the box
         (:data:`MAX_STEP_BOX_FRACTION` of the free length): the contact rule sorts out
         the collisions within a step, but such a step is no longer a time step of the
