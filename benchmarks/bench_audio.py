@@ -331,6 +331,21 @@ def _beat_times(csv: Path) -> np.ndarray:
         return np.array([float(r["time_s"]) for r in _csv.DictReader(fh)])
 
 
+def _match(times: np.ndarray, base: np.ndarray, within_s: float = 1e-3):
+    """Beats of ``times`` within ``within_s`` of one of ``base``: their count, the largest
+    such difference, and the beats of either found in the other only."""
+    if times.size == 0 or base.size == 0:
+        return 0, float("nan"), int(times.size), int(base.size)
+    i = np.searchsorted(base, times)
+    d = np.minimum(
+        np.abs(base[np.minimum(i, base.size - 1)] - times),
+        np.abs(base[np.maximum(i - 1, 0)] - times),
+    )
+    hit = d <= within_s
+    n = int(hit.sum())
+    return n, float(d[hit].max()) if n else float("nan"), int(times.size - n), int(base.size - n)
+
+
 def stream(folder: Path) -> dict:
     """An hour-long watch: the file analysed in one batch (the baseline), then streamed."""
     seconds = 3600.0
@@ -365,7 +380,7 @@ def stream(folder: Path) -> dict:
         d = json.loads(res.stdout.strip().splitlines()[-1])
         times[label] = _beat_times(beats_csv)
         base = times["listen FILE (batch, baseline)"]
-        same = times[label].size == base.size
+        matched, worst, only_here, only_batch = _match(times[label], base)
         rows.append(
             {
                 "run": label,
@@ -377,9 +392,10 @@ def stream(folder: Path) -> dict:
                 "peak RSS (MB)": d["rss_mb"],
                 "updates": d["updates"],
                 "beats found": d["beats"],
-                "max abs Δt vs batch (s)": float(np.max(np.abs(times[label] - base)))
-                if same
-                else "different beats",
+                "beats as batch (within 1 ms)": matched,
+                "max abs Δt of those (s)": worst,
+                "beats here only": only_here,
+                "batch beats not here": only_batch,
                 "rate (s/day, true 5)": d["rate"],
                 "amplitude (°, true 280)": d["amplitude"],
             }
@@ -391,12 +407,15 @@ def stream(folder: Path) -> dict:
         "in a fresh process each time (imports included): first as a file (the baseline), "
         "then piped through standard input (read, spooled block by block into a WAV on "
         "disk, analysed by the file path in bounded blocks), then live (an update every "
-        "10 s of audio, then the whole stream once more for the summary). Live mode learns "
+        "10 s of audio, each measuring the last 12 s; the summary is made from the beats "
+        "the updates reported, and no audio is kept). Live mode learns "
         "the watch from its first stretch (beat, tick and sound templates) and measures "
         "every later stretch with them. 'CPU' is the process's user + system time, which "
         "other work on the machine inflates less than wall time; the load average was "
-        f"{load:.1f} at the end of the run. 'max abs Δt' compares every beat time with the "
-        "batch run's."
+        f"{load:.1f} at the end of the run. A beat counts as the batch run's when their "
+        "times are within 1 ms; 'max abs Δt' is the largest difference among those, and the "
+        "last two columns count the beats one run found and the other did not (a stretch "
+        "of 12 s sees a weak beat differently from the whole file)."
     )
     return {"title": "streams: standard input and live mode, 1 hour", "rows": rows, "notes": notes}
 

@@ -76,6 +76,54 @@ def test_live_json_updates_then_the_summary_and_a_log_of_every_beat(
     assert final2["long_run"]["periods"] == 2 * lr["periods"]
 
 
+def test_the_live_summary_is_made_from_the_updates_beats_and_keeps_no_audio(
+    monkeypatch, capsys, watch, tmp_path
+):
+    import horolab.audio.stream as stream
+
+    assert main(["listen", str(watch), "--json", "--lift-angle", "52"]) == 0
+    ref = json.loads(capsys.readouterr().out)
+
+    def no_spool(*_a, **_k):
+        raise AssertionError("live mode spooled the stream")
+
+    monkeypatch.setattr(stream, "spool", no_spool)
+    feed(monkeypatch, watch.read_bytes())
+    out, log = tmp_path / "beats.csv", tmp_path / "log.csv"
+    argv = ["listen", "-", "--live", "--update-s", "4", "--json", "--lift-angle", "52"]
+    assert main([*argv, "--out", str(out), "--log", str(log)]) == 0
+    final = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    # the beats of the summary are those the updates logged, each once
+    b, t = read_table(out), read_table(log)
+    # the log's times pass through Unix time, written to the µs
+    np.testing.assert_allclose(b["time_s"], t["time_s"], rtol=0, atol=1.5e-6)
+    np.testing.assert_array_equal(b["side"], t["side"])
+    assert final["file"] == "<stdin>" and final["analysed_duration_s"] == pytest.approx(16.0)
+    assert abs(final["beats_found"] - ref["beats_found"]) <= 2
+    assert final["beats_missed"] <= ref["beats_missed"] + 2
+    # the same clock as the file's measurement, within the two measurements' errors; the
+    # beat error also within the method's accuracy, each side's beats timed to 10 µs on
+    # average (test_audio_listen), since the templates learned from a short stretch and
+    # from the whole file sit a fraction of a sample apart
+    unc = final["rate_uncertainty_s_per_day"] + ref["rate_uncertainty_s_per_day"]
+    assert abs(final["rate_s_per_day"] - ref["rate_s_per_day"]) < 3 * unc
+    unc = final["beat_error_uncertainty_ms"] + ref["beat_error_uncertainty_ms"]
+    assert abs(final["beat_error_ms"] - ref["beat_error_ms"]) < 3 * unc + 0.010
+    assert abs(final["amplitude_deg"] / ref["amplitude_deg"] - 1) < 0.005
+    assert abs(final["amplitude_deg"] / 275.0 - 1) < 0.02
+    # beat numbers from the spacing: periods are two beats apart, none spans a gap
+    assert final["periods"] >= ref["periods"] - 2
+    assert final["mean_period_s"] == pytest.approx(ref["mean_period_s"], abs=1e-5)
+
+
+def test_live_duration_stops_the_meter(monkeypatch, capsys, watch):
+    feed(monkeypatch, watch.read_bytes())
+    assert main(["listen", "-", "--live", "--update-s", "4", "--duration", "9", "--json"]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.strip().splitlines()]
+    assert [u["elapsed_s"] for u in lines[:-1]] == [4.0, 8.0, 9.0]
+    assert lines[-1]["analysed_duration_s"] == pytest.approx(9.0)
+
+
 def test_text_updates_are_one_line_each(monkeypatch, capsys, watch):
     feed(monkeypatch, watch.read_bytes())
     assert main(["listen", "-", "--live", "--update-s", "8"]) == 0
@@ -89,6 +137,7 @@ def test_text_updates_are_one_line_each(monkeypatch, capsys, watch):
     [
         (["-", "--live", "--update-s", "1"], "--update-s"),
         (["FILE", "--live"], "--live is for a stream"),
+        (["-", "--live", "--start", "3"], "--start does not apply to --live"),
         (["FILE", "--resume"], "--resume"),
         (["--device", "0"], "sounddevice"),
         (["FILE", "--device", "0"], "not both"),
@@ -157,3 +206,23 @@ def test_live_meter_learns_the_watch_once_and_again_when_its_sound_changes(tmp_p
         if truth is not None:
             assert abs(u.beats_per_hour - truth) < 30
             assert u.amplitude_deg is not None and abs(u.amplitude_deg / 280 - 1) < 0.02
+
+
+def test_a_stretch_learned_afresh_keeps_the_side_names_of_the_beats_before_it():
+    from horolab.audio.live import _continue_sides
+
+    beat = 0.125
+    t = 10.0 + beat * np.arange(1, 9)
+    alternating = np.where(np.arange(1, 9) % 2 == 0, 1, -1)  # the last beat before was +1
+    last = (10.0, 1)
+    # named the other way round by a stretch measured from scratch: swapped back
+    np.testing.assert_array_equal(_continue_sides(t, -alternating, last, beat), alternating)
+    # named as before: kept, even with one beat misnamed
+    odd = alternating.copy()
+    odd[3] = -odd[3]
+    np.testing.assert_array_equal(_continue_sides(t, odd, last, beat), odd)
+    # after a gap longer than the rule's 20 beats, the stretch's own names stand
+    late = t + 30 * beat
+    np.testing.assert_array_equal(_continue_sides(late, -alternating, last, beat), -alternating)
+    # the first stretch has nothing to continue
+    np.testing.assert_array_equal(_continue_sides(t, -alternating, None, beat), -alternating)

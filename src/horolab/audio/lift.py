@@ -29,7 +29,7 @@ Each side's beats must agree on their lift time (a side timed now on one sound, 
 another is left out) and the two sides must agree with each other. The median offset
 of each side's first sound from its beat times is kept (``first_sound_offset_s``):
 :func:`~horolab.audio.listen.listen` uses it to refer the beats to their first sound
-when the two sides' beat times refer to different sounds.
+when a side's beat times refer to a later sound.
 """
 
 from __future__ import annotations

@@ -237,10 +237,13 @@ def listen(
     )
     if lift_m is not None and lift_m.reason is None and method == "robust":
         # a watch: refer every beat to the onset of its first sound (the unlock), as a
-        # timegrapher does, when the two sides' templates were aligned on different sounds
+        # timegrapher does, when a side's template was aligned on a later sound (on
+        # different sounds for the two sides, or on the same later one: which sound a
+        # template is aligned on depends on the stretch it was learned from, and the
+        # beat times of a live run must all refer to the same sound)
         off = lift_m.diagnostics.get("first_sound_offset_s", {})
         o_plus, o_minus = off.get("1"), off.get("-1")
-        if o_plus is not None and o_minus is not None and abs(o_plus - o_minus) > 5e-4:
+        if o_plus is not None and o_minus is not None and max(abs(o_plus), abs(o_minus)) > 5e-4:
             b = beats
             t = b.time_s + np.where(b.side == 1, o_plus, o_minus)
             beats = make_beat_table(t, b.side, b.beat_number, b.quality, b.amplitude, b.rejected)

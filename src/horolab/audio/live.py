@@ -5,7 +5,11 @@ of audio the newest stretch — the last ``update_s`` seconds and ``overlap_s`` 
 them — is measured (:func:`~horolab.audio.listen.listen` on a short WAV) and gives one
 :class:`LiveUpdate`: what a timegrapher's display shows. The beats of that stretch that
 lie away from its edges (each beat is reported by exactly one stretch) go to
-``on_beats``, e.g. a log file. Memory is one stretch, whatever the stream's length.
+``on_beats``, e.g. a log file, and are kept: when the stream ends,
+:meth:`LiveMeter.result` summarises them — the whole run's rate, beat error and
+amplitude, from the beats the updates measured, so no audio is kept (a run of days would
+need gigabytes of it) and nothing is measured twice. Memory is one stretch of audio and
+a few numbers per beat (~60 bytes, 6 MB a day at 28,800 beats per hour).
 
 The first stretch that shows the clock learns it: the beat interval, each side's tick
 template and the templates of the sounds inside a beat (a
@@ -22,7 +26,7 @@ from __future__ import annotations
 import math
 import tempfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +74,10 @@ class LiveUpdate:
         return s + (f"  ({self.note})" if self.note else "")
 
 
+#: The columns of every reported beat kept for the final summary.
+_KEPT = ("time_s", "side", "quality", "amplitude", "lift_time_ms")
+
+
 def _num(x: Any) -> float | None:
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
@@ -84,6 +92,61 @@ def _fits(result: Any) -> bool:
     s = result.summary
     slots = s.beats_found + s.beats_missed
     return math.isfinite(s.beat_error_ms) and s.beats_missed <= 0.2 * slots
+
+
+#: Beats across which a stretch's side names are matched to those reported before it.
+_SIDE_CONTINUITY_BEATS = 20
+
+
+def _continue_sides(
+    time_s: np.ndarray, side: np.ndarray, last: tuple[float, int] | None, beat_s: float
+) -> np.ndarray:
+    """A stretch's side names, made to continue those of the beats reported before it.
+
+    A stretch measured from scratch names the louder tick of its own audio +1, which
+    need not be the side the earlier stretches called +1. Sides alternate, so when the
+    stretch's first beat comes within a few beats of the last one reported (``last``:
+    its time and side), the beats' names are swapped if most disagree with that
+    alternation. After a longer gap the count of beats in it is uncertain, and the
+    stretch's own names stand.
+    """
+    side = np.asarray(side, dtype=np.int64)
+    if last is None or not (math.isfinite(beat_s) and beat_s > 0) or side.size == 0:
+        return side
+    t0, s0 = last
+    n = np.rint((np.asarray(time_s) - t0) / beat_s)
+    if n[0] > _SIDE_CONTINUITY_BEATS:
+        return side
+    expected = s0 * np.where(n % 2 == 0, 1, -1)
+    return -side if np.mean(side == expected) < 0.5 else side
+
+
+def _stretch_beat_error_sd(
+    kept: list[dict[str, np.ndarray]], number: np.ndarray, beat_s: float
+) -> float:
+    """The standard error of the beat error from its spread over the stretches, ms.
+
+    Each stretch times its beats with templates aligned on its own audio (or the first
+    stretch's), to a fraction of a sample: the two sides' offset moves by microseconds
+    from one stretch to the next, a correlated error that the beat-by-beat standard
+    error does not see. NaN with fewer than two stretches that give a beat error.
+    """
+    from .beats import make_beat_table, side_offsets
+
+    means, i = [], 0
+    for c in kept:
+        k = c["time_s"].size
+        n = number[i : i + k]
+        i += k
+        b = make_beat_table(
+            c["time_s"], c["side"], n, c["quality"], c["amplitude"], np.zeros(k, bool)
+        )
+        off = side_offsets(b)
+        if off.size:
+            means.append(float(np.mean(off)))
+    if len(means) < 2:
+        return math.nan
+    return 1e3 * float(np.std(means, ddof=1)) / math.sqrt(len(means))
 
 
 class LiveMeter:
@@ -130,6 +193,13 @@ class LiveMeter:
         self._next = self.update
         self.model = None  # what the last stretch learned about the clock
         self.relearned = 0  # stretches measured from scratch
+        self.updates = 0
+        self.channels = 0  # of the stream, once a block has arrived
+        self.first = None  # the first stretch that gave a result: its excerpt and settings
+        self.last_lift_reason: str | None = None
+        self.last_note: str | None = None  # why the last stretch that failed gave nothing
+        self._kept: list[dict[str, np.ndarray]] = []  # the beats reported, per stretch
+        self._last: tuple[float, int] | None = None  # time and side of the last one
         self._dir = tempfile.TemporaryDirectory(prefix="horolab-live-")
 
     def close(self) -> None:
@@ -142,6 +212,7 @@ class LiveMeter:
                 f"channel {self.channel} does not exist: the stream has "
                 f"{block.shape[1] if block.ndim == 2 else 1} channel(s)"
             )
+        self.channels = block.shape[1]
         x = np.asarray(block[:, self.channel], dtype=np.float32)
         while x.size:
             take = min(x.size, self._next - self.received)
@@ -195,7 +266,8 @@ class LiveMeter:
         try:
             result = self._analyse(x, str(path))
         except HorolabError as exc:
-            note = str(exc)
+            note = str(exc).replace(f"{path}: ", "")  # the stretch's file is ours, not the user's
+            self.last_note = note
         n_new = 0
         if result is not None:
             cols = result.beats.columns()
@@ -203,11 +275,22 @@ class LiveMeter:
             mine = (t_abs >= lo_report / self.fs) & (t_abs < hi_report / self.fs)
             mine &= result.beats.accepted
             n_new = int(mine.sum())
-            if self.on_beats is not None and n_new:
+            if self.first is None:
+                self.first = result
+            if result.lift is not None:
+                self.last_lift_reason = result.lift.reason
+            if n_new:
                 own = {k: v[mine] for k, v in cols.items()}
                 own["time_s"] = t_abs[mine]
-                self.on_beats(own, result)
+                own["side"] = _continue_sides(
+                    own["time_s"], own["side"], self._last, result.summary.mean_beat_interval_s
+                )
+                self._last = (float(own["time_s"][-1]), int(own["side"][-1]))
+                self._kept.append({k: own[k] for k in _KEPT if k in own})
+                if self.on_beats is not None:
+                    self.on_beats(own, result)
         self.beats += n_new
+        self.updates += 1
         self.reported_to = hi_report
         s = result.summary if result is not None else None
         a = result.amplitude if result is not None else None
@@ -228,3 +311,99 @@ class LiveMeter:
         keep = min(self.overlap, x.size)
         self._buf = [x[x.size - keep :]] if keep else []
         self._buf_start = self.received - keep
+
+    def result(
+        self,
+        method: str,
+        nominal_period_s: float | None = None,
+        lift_angle_deg: float | None = None,
+        calibre: str | None = None,
+        name: str = "<stream>",
+        subtype: str = "FLOAT",
+    ):
+        """The whole stream's :class:`~horolab.audio.listen.ListenResult`, from its beats.
+
+        The beats are those the updates reported (each once, at the time its stretch
+        gave it). They are numbered from their spacing — consecutive beats one beat
+        interval apart, a gap counting the beats missed in it — so the periods, the rate
+        and the beat error are computed as for a file, and a stretch in which the clock
+        was not found counts as missed beats. Amplitudes are recomputed from each beat's
+        lift time and the mean period of the whole run.
+
+        Raises
+        ------
+        HorolabError
+            When no update found the clock.
+        """
+        from .beats import make_beat_table, same_side_periods, summarize
+        from .lift import LiftMeasurement, summarize_amplitude
+        from .listen import ListenResult
+        from .read import AudioInfo
+
+        if not self._kept or self.first is None:
+            raise HorolabError(
+                f"no beat was found in {self.received / self.fs:.1f} s of the stream "
+                f"({self.updates} update(s)"
+                + (f"; the last said: {self.last_note})" if self.last_note else ")")
+            )
+        cols = {k: np.concatenate([c[k] for c in self._kept]) for k in self._kept[0]}
+        t = cols["time_s"]  # the stretches report in time order, each its own span
+        gaps = np.diff(t)
+        beat_s = float(np.median(gaps)) if gaps.size else self.first.summary.mean_beat_interval_s
+        steps = np.maximum(np.rint(gaps / beat_s), 1).astype(np.int64)
+        number = np.concatenate([[0], np.cumsum(steps)]).astype(np.int64)
+        beats = make_beat_table(
+            t, cols["side"], number, cols["quality"], cols["amplitude"], np.zeros(t.size, bool)
+        )
+        periods = same_side_periods(beats, 1)
+        missed = int(number[-1] + 1 - t.size)
+        summary = summarize(beats, periods, method, nominal_period_s, beats_missed=missed)
+        be_err = _stretch_beat_error_sd(self._kept, number, beat_s)
+        if math.isfinite(be_err) and not be_err <= summary.beat_error_uncertainty_ms:
+            summary = replace(summary, beat_error_uncertainty_ms=be_err)
+        lift_m = None
+        if "lift_time_ms" in cols:
+            lift_s = 1e-3 * cols["lift_time_ms"]
+            reason = None if np.isfinite(lift_s).any() else self.last_lift_reason
+            sounds = self.first.lift.sounds if self.first.lift is not None else {}
+            lift_m = LiftMeasurement(lift_s, sounds, reason)
+        amp_summary, amp = summarize_amplitude(
+            lift_m, summary.mean_period_s, lift_angle_deg, calibre, beats.accepted
+        )
+        if lift_m is not None:
+            beats = replace(beats, lift_time_s=lift_m.lift_time_s, amplitude_deg=amp)
+        info = AudioInfo(
+            path=name,
+            sample_rate_hz=self.fs,
+            frames=self.received,
+            channels=self.channels,
+            format="stream",
+            subtype=subtype,
+        )
+        diagnostics = {
+            "beat_estimate_s": beat_s,
+            "live": {
+                "updates": self.updates,
+                "update_s": self.update / self.fs,
+                "overlap_s": self.overlap / self.fs,
+                "stretches_learned_from_scratch": self.relearned,
+                "summary": "from the beats the updates measured",
+            },
+        }
+        return ListenResult(
+            info=info,
+            method=method,
+            channel=self.channel,
+            start_s=0.0,
+            duration_s=self.received / self.fs,
+            beats=beats,
+            periods=periods,
+            summary=summary,
+            threshold=self.first.threshold,
+            settings=self.first.settings,
+            diagnostics=diagnostics,
+            excerpt=self.first.excerpt,
+            amplitude=amp_summary,
+            lift=lift_m,
+            model=self.model,
+        )

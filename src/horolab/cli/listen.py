@@ -142,43 +142,76 @@ def register(sub: argparse._SubParsersAction) -> None:
 STDIN_NAME = "<stdin>"
 
 
-@contextmanager
-def _recording(args: argparse.Namespace, make_meter=None) -> Iterator[str]:
-    """The file to analyse: the one named, or the stream (stdin, a sound card) spooled.
+def _stream(args: argparse.Namespace):
+    """The stream (stdin or a sound card): its format, its blocks and their report."""
+    from ..audio.stream import StreamReport, iter_stream, open_stream_format
 
-    ``make_meter(sample_rate_hz)``, once the stream's format is known, gives a live meter
-    that is fed every block as it arrives and finished when the stream ends.
-    """
+    if args.device is not None:
+        return _device_blocks(args)
+    stdin = sys.stdin.buffer
+    fmt = open_stream_format(stdin, args.raw_rate, args.raw_format, args.raw_channels)
+    report = StreamReport(fmt)
+    return fmt, iter_stream(stdin, fmt, report), report
+
+
+def _stream_ended(args: argparse.Namespace, report, frames: int) -> None:
+    for w in report.warnings:
+        print(f"horolab: warning: {w}", file=sys.stderr)
+    if frames == 0:
+        raise HorolabError(
+            "standard input holds no samples" if args.device is None else "no samples recorded"
+        )
+
+
+@contextmanager
+def _recording(args: argparse.Namespace) -> Iterator[str]:
+    """The file to analyse: the one named, or the stream (stdin, a sound card) spooled."""
     if args.recording != "-" and args.device is None:
         yield args.recording
         return
-    from ..audio.stream import StreamReport, iter_stream, open_stream_format, spool, to_float
+    from ..audio.stream import spool
 
-    if args.device is not None:
-        fmt, blocks, report = _device_blocks(args)
-    else:
-        stdin = sys.stdin.buffer
-        fmt = open_stream_format(stdin, args.raw_rate, args.raw_format, args.raw_channels)
-        report = StreamReport(fmt)
-        blocks = iter_stream(stdin, fmt, report)
-    meter = None if make_meter is None else make_meter(fmt.sample_rate_hz)
-    feed = None if meter is None else (lambda b, n: meter.feed(to_float(b)))
+    fmt, blocks, report = _stream(args)
     with tempfile.TemporaryDirectory(prefix="horolab-listen-") as d:
         path = Path(d) / "stream.wav"
-        try:
-            frames = spool(blocks, fmt, path, feed)
-            if meter is not None:
-                meter.finish()
-        finally:
-            if meter is not None:
-                meter.close()
-        for w in report.warnings:
-            print(f"horolab: warning: {w}", file=sys.stderr)
-        if frames == 0:
-            raise HorolabError(
-                "standard input holds no samples" if args.device is None else "no samples recorded"
-            )
+        frames = spool(blocks, fmt, path)
+        _stream_ended(args, report, frames)
         yield str(path)
+
+
+def _live(args: argparse.Namespace, make_meter, stream_name: str):
+    """Feed the stream to a live meter as it arrives; the whole run's result from its beats.
+
+    Nothing of the audio is kept beyond the meter's current stretch, so a run of days
+    needs no disk; with ``--duration S`` the meter stops after S seconds of audio.
+    """
+    from ..audio.stream import to_float
+
+    fmt, blocks, report = _stream(args)
+    meter = make_meter(fmt.sample_rate_hz)
+    limit = None if args.duration is None else int(round(args.duration * fmt.sample_rate_hz))
+    frames = 0
+    try:
+        for block in blocks:
+            if limit is not None:
+                block = block[: limit - frames]
+            frames += block.shape[0]
+            if block.shape[0]:
+                meter.feed(to_float(block))
+            if limit is not None and frames >= limit:
+                break
+        _stream_ended(args, report, frames)
+        meter.finish()
+        return meter.result(
+            args.method,
+            args.nominal_period,
+            args.lift_angle,
+            args.calibre,
+            name=stream_name,
+            subtype=fmt.subtype,
+        )
+    finally:
+        meter.close()
 
 
 def _device_blocks(args: argparse.Namespace):
@@ -270,6 +303,8 @@ def run(args: argparse.Namespace) -> int:
         raise HorolabError("--live is for a stream: RECORDING - or --device")
     if args.resume and not args.log:
         raise HorolabError("--resume carries on in a --log FILE.csv; give --log")
+    if args.live and args.start is not None:
+        raise HorolabError("--start does not apply to --live: the updates follow the stream")
     if args.live and not (math.isfinite(args.update_s) and args.update_s >= 2):
         raise HorolabError(f"--update-s {args.update_s} must be a number of seconds >= 2")
     for option, path in (("--out", args.out), ("--periods-out", args.periods_out)):
@@ -300,6 +335,7 @@ def run(args: argparse.Namespace) -> int:
         opts.update(kw)
         return listen(path, **opts)
 
+    stream_name = STDIN_NAME if args.device is None else f"<device {args.device}>"
     started_utc = time.time()
     log = None
     if args.log:
@@ -330,17 +366,19 @@ def run(args: argparse.Namespace) -> int:
                     on_beats,
                 )
 
-        with _recording(args, make_meter) as recording:
-            result = analyse(recording)
+        if make_meter is not None:
+            result = _live(args, make_meter, stream_name)
+        else:
+            with _recording(args) as recording:
+                result = analyse(recording)
         if log is not None and make_meter is None:
             acc = result.beats.accepted
             log.write({k: v[acc] for k, v in result.beats.columns().items()})
     finally:
         if log is not None:
             log.close()
-    if args.recording == "-" or args.device is not None:
-        name = STDIN_NAME if args.device is None else f"<device {args.device}>"
-        result = replace(result, info=replace(result.info, path=name))
+    if (args.recording == "-" or args.device is not None) and not args.live:
+        result = replace(result, info=replace(result.info, path=stream_name))
     meta = result.metadata(command_line())
     if args.out:
         write_table(args.out, result.beats.columns(), force=args.force, sidecar=meta)
