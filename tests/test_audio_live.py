@@ -226,3 +226,25 @@ def test_a_stretch_learned_afresh_keeps_the_side_names_of_the_beats_before_it():
     np.testing.assert_array_equal(_continue_sides(late, -alternating, last, beat), -alternating)
     # the first stretch has nothing to continue
     np.testing.assert_array_equal(_continue_sides(t, -alternating, None, beat), -alternating)
+
+
+def test_ctrl_c_ends_a_live_run_with_its_summary(monkeypatch, capsys, watch):
+    import horolab.audio.stream as stream
+
+    real = stream.iter_stream
+
+    def interrupted(*a, **k):
+        frames = 0
+        for block in real(*a, **k):
+            yield block
+            frames += block.shape[0]
+            if frames >= 9 * 44100:
+                raise KeyboardInterrupt
+
+    monkeypatch.setattr(stream, "iter_stream", interrupted)
+    feed(monkeypatch, watch.read_bytes())
+    assert main(["listen", "-", "--live", "--update-s", "4", "--json"]) == 0
+    captured = capsys.readouterr()
+    final = json.loads(captured.out.strip().splitlines()[-1])
+    assert "interrupted" in captured.err
+    assert 9.0 <= final["analysed_duration_s"] < 16.0 and final["beats_found"] > 50

@@ -110,7 +110,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="with RECORDING - or --device: print an update every --update-s seconds of "
         "audio (elapsed time, rate, beat error, amplitude, beats; with --json one JSON "
-        "object per line), then the full summary as the last line",
+        "object per line), then the summary of the whole run, made from the updates' "
+        "beats, as the last line; no audio is kept",
     )
     live.add_argument(
         "--update-s",
@@ -183,7 +184,8 @@ def _live(args: argparse.Namespace, make_meter, stream_name: str):
     """Feed the stream to a live meter as it arrives; the whole run's result from its beats.
 
     Nothing of the audio is kept beyond the meter's current stretch, so a run of days
-    needs no disk; with ``--duration S`` the meter stops after S seconds of audio.
+    needs no disk; with ``--duration S`` the meter stops after S seconds of audio, and
+    Ctrl-C ends the run with the summary of what was heard.
     """
     from ..audio.stream import to_float
 
@@ -192,14 +194,17 @@ def _live(args: argparse.Namespace, make_meter, stream_name: str):
     limit = None if args.duration is None else int(round(args.duration * fmt.sample_rate_hz))
     frames = 0
     try:
-        for block in blocks:
-            if limit is not None:
-                block = block[: limit - frames]
-            frames += block.shape[0]
-            if block.shape[0]:
-                meter.feed(to_float(block))
-            if limit is not None and frames >= limit:
-                break
+        try:
+            for block in blocks:
+                if limit is not None:
+                    block = block[: limit - frames]
+                frames += block.shape[0]
+                if block.shape[0]:
+                    meter.feed(to_float(block))
+                if limit is not None and frames >= limit:
+                    break
+        except KeyboardInterrupt:  # Ctrl-C ends a live run: the summary of what was heard
+            print("horolab: interrupted: the summary of the run so far", file=sys.stderr)
         _stream_ended(args, report, frames)
         meter.finish()
         return meter.result(
