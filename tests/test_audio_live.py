@@ -248,3 +248,38 @@ def test_ctrl_c_ends_a_live_run_with_its_summary(monkeypatch, capsys, watch):
     final = json.loads(captured.out.strip().splitlines()[-1])
     assert "interrupted" in captured.err
     assert 9.0 <= final["analysed_duration_s"] < 16.0 and final["beats_found"] > 50
+
+
+def test_a_template_learned_afresh_on_another_sound_is_referred_back():
+    from horolab.audio.live import _continue_times
+
+    period = 0.25
+    side = np.array([1, -1, 1, -1, 1, -1])
+    t = 20.0 + 0.125 * np.arange(1, 7)
+    last = {1: 20.0 - 0.125, -1: 20.0}
+    # side +1 now timed on a sound 8 ms later: referred back; side −1 untouched
+    moved = t + np.where(side == 1, 8e-3, 0.0)
+    np.testing.assert_allclose(_continue_times(moved, side, last, period), t, atol=1e-12)
+    # a shift of a few microseconds is timing, not another sound: kept
+    jitter = t + np.where(side == 1, 40e-6, 0.0)
+    np.testing.assert_array_equal(_continue_times(jitter, side, last, period), jitter)
+    # after a gap of many periods, or with nothing before, the stretch stands
+    np.testing.assert_array_equal(_continue_times(moved + 10.0, side, last, period), moved + 10.0)
+    np.testing.assert_array_equal(_continue_times(moved, side, {}, period), moved)
+
+
+def test_without_the_lift_every_stretch_refers_to_the_same_sounds(monkeypatch, capsys, tmp_path):
+    # a 21,600/h watch whose first and last stretches learn templates on another sound of
+    # the beat than the middle ones: the live summary's periods stay as steady as the file's
+    wav = tmp_path / "w.wav"
+    argv = ["synth-audio", str(wav), "--bph", "21600", "--duration", "20", "--seed", "3"]
+    assert main([*argv, "--amplitude-deg", "260", "--lift-angle", "50"]) == 0
+    capsys.readouterr()
+    assert main(["listen", str(wav), "--no-lift", "--json"]) == 0
+    ref = json.loads(capsys.readouterr().out)
+    feed(monkeypatch, wav.read_bytes())
+    assert main(["listen", "-", "--live", "--update-s", "5", "--no-lift", "--json"]) == 0
+    final = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert final["beats_found"] >= ref["beats_found"] - 2
+    assert final["sigma_period_s"] < 3 * ref["sigma_period_s"]
+    assert final["rate_uncertainty_s_per_day"] < 3 * ref["rate_uncertainty_s_per_day"]

@@ -149,6 +149,42 @@ def _stretch_beat_error_sd(
     return 1e3 * float(np.std(means, ddof=1)) / math.sqrt(len(means))
 
 
+#: A jump of a side's beat times between contiguous stretches larger than this is taken
+#: for another sound of the beat (s): a tick sound's parts lie milliseconds apart, while
+#: the timing of one sound moves by microseconds.
+_SOUND_JUMP_S = 5e-4
+
+
+def _continue_times(
+    time_s: np.ndarray, side: np.ndarray, last: dict[int, float], period_s: float
+) -> np.ndarray:
+    """A stretch's beat times, referred to the same sound of each side as before it.
+
+    Without the lift measured, a side's beat time refers to the sound its template was
+    aligned on, and a template learned afresh may sit on another sound of the beat
+    (milliseconds away). When a stretch follows the beats reported before it (``last``:
+    each side's last beat time) within a few periods, the median jump of each side's
+    first beats from the previous beats' period grid is removed if it is larger than
+    ``_SOUND_JUMP_S`` (and less than a quarter period, which no change of sound
+    reaches).
+    """
+    t = np.array(time_s, dtype=np.float64)
+    if not (math.isfinite(period_s) and period_s > 0):
+        return t
+    for s in (1, -1):
+        m = np.flatnonzero(side == s)
+        if m.size == 0 or s not in last:
+            continue
+        head = t[m[:5]]
+        k = np.rint((head - last[s]) / period_s)
+        if k[0] < 1 or k[0] > _SIDE_CONTINUITY_BEATS / 2:
+            continue
+        jump = float(np.median(head - (last[s] + k * period_s)))
+        if _SOUND_JUMP_S < abs(jump) < 0.25 * period_s:
+            t[m] -= jump
+    return t
+
+
 class LiveMeter:
     """Feed it blocks; it measures a stretch every ``update_s`` seconds of audio.
 
@@ -200,6 +236,7 @@ class LiveMeter:
         self.last_note: str | None = None  # why the last stretch that failed gave nothing
         self._kept: list[dict[str, np.ndarray]] = []  # the beats reported, per stretch
         self._last: tuple[float, int] | None = None  # time and side of the last one
+        self._last_by_side: dict[int, float] = {}  # each side's last beat time
         self._dir = tempfile.TemporaryDirectory(prefix="horolab-live-")
 
     def close(self) -> None:
@@ -285,7 +322,13 @@ class LiveMeter:
                 own["side"] = _continue_sides(
                     own["time_s"], own["side"], self._last, result.summary.mean_beat_interval_s
                 )
+                own["time_s"] = _continue_times(
+                    own["time_s"], own["side"], self._last_by_side, result.summary.mean_period_s
+                )
                 self._last = (float(own["time_s"][-1]), int(own["side"][-1]))
+                for sd in (1, -1):
+                    if np.any(own["side"] == sd):
+                        self._last_by_side[sd] = float(own["time_s"][own["side"] == sd][-1])
                 self._kept.append({k: own[k] for k in _KEPT if k in own})
                 if self.on_beats is not None:
                     self.on_beats(own, result)
