@@ -4,20 +4,16 @@ from __future__ import annotations
 
 import io
 import struct
-import sys
 
 import numpy as np
 import pytest
 import soundfile as sf
 
+from _stdin import feed
 from horolab.audio.stream import StreamReport, iter_stream, read_wav_header
 from horolab.cli import main
 from horolab.errors import HorolabError
 from horolab.io import read_table
-
-
-def feed(monkeypatch, data: bytes) -> None:
-    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
 
 
 @pytest.fixture(scope="module")

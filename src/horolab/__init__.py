@@ -18,6 +18,7 @@ _LAZY = {
         (
             "ChronometerEscapement",
             "Clock",
+            "DeadbeatEscapement",
             "Environment",
             "GasNoise",
             "GrasshopperEscapement",
@@ -26,6 +27,7 @@ _LAZY = {
             "NoEscapement",
             "NoNoise",
             "Pendulum",
+            "RecoilEscapement",
             "WhiteNoise",
         ),
         "model",

@@ -3,9 +3,11 @@
 from .clock import Clock, Environment, Integration
 from .escapements import (
     ChronometerEscapement,
+    DeadbeatEscapement,
     Escapement,
     GrasshopperEscapement,
     NoEscapement,
+    RecoilEscapement,
 )
 from .noise import GasNoise, MaxwellBoltzmannNoise, Noise, NoNoise, WhiteNoise
 from .pendulum import Pendulum, agm
@@ -13,6 +15,7 @@ from .pendulum import Pendulum, agm
 __all__ = [
     "ChronometerEscapement",
     "Clock",
+    "DeadbeatEscapement",
     "Environment",
     "Escapement",
     "GasNoise",
@@ -23,6 +26,7 @@ __all__ = [
     "NoNoise",
     "Noise",
     "Pendulum",
+    "RecoilEscapement",
     "WhiteNoise",
     "agm",
 ]
