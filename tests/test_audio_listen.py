@@ -143,6 +143,27 @@ def test_beat_is_found_from_0_1_to_3_seconds(tmp_path, period_s, duration_s, fs,
     assert r.summary.nominal_source == "nearest standard beat"
 
 
+@pytest.mark.parametrize("lead", ["digital silence", "a quiet room"])
+def test_a_watch_heard_after_seconds_of_quiet_is_measured(tmp_path, lead):
+    # the quiet lowers the candidate threshold until each beat's later sounds count; their
+    # lag to the next beat once passed for the other side of a beat half as long
+    from horolab.audio.synth import BeatSounds
+
+    wav = tmp_path / "w.wav"
+    sounds = BeatSounds(amplitude_deg=260.0, lift_angle_deg=50.0, period_s=1 / 3)
+    tt = regular_ticks(1 / 3, 20.0, seed=3)
+    pl = plan(tt.time_s, tt.side, SynthSettings(snr_db=20.0, beat_sounds=sounds), seed=4)
+    write_wav(wav, iter_render(pl, 8 * 65536), 44100, "FLOAT")
+    x, fs = sf.read(wav, dtype="float32")
+    rng = np.random.default_rng(5)
+    quiet = np.zeros(6 * fs) if lead == "digital silence" else 1e-3 * rng.standard_normal(6 * fs)
+    sf.write(wav, np.concatenate([quiet.astype(np.float32), x]), fs, subtype="FLOAT")
+    r = listen(wav, lift_angle_deg=50.0, progress=False)
+    assert r.summary.beats_per_hour == pytest.approx(21600, rel=1e-4)
+    assert r.summary.beats_found >= tt.time_s.size - 3
+    assert abs(r.amplitude.amplitude_deg / 260.0 - 1) < 0.02
+
+
 @pytest.fixture(scope="module")
 def knocks(tmp_path_factory):
     path = tmp_path_factory.mktemp("audio") / "knocks.wav"

@@ -19,6 +19,9 @@ from .dsp import robust_sigma
 #: At most this many envelope frames are used to find the beat interval (~17 min at 1 ms).
 MAX_ACF_FRAMES = 2**20
 
+#: Length of the windows whose background sets the candidates' threshold, s.
+THRESHOLD_WINDOW_S = 2.0
+
 
 @dataclass(frozen=True)
 class Candidates:
@@ -58,9 +61,11 @@ def block_candidates(
 ) -> dict[str, np.ndarray | float]:
     """Candidates in one block of envelope frames ``first_frame …`` (see :class:`Candidates`).
 
-    The threshold is the block's median plus ``k_sigma`` robust standard deviations
-    (so it follows a background that changes through a long recording), and at least
-    1 % of the block's 99.9th percentile (for recordings without noise). Peaks closer
+    The threshold is the median plus ``k_sigma`` robust standard deviations of each
+    ``THRESHOLD_WINDOW_S`` of the block (so it follows a background that changes
+    through a long recording, and silence before the clock is heard does not lower it
+    where it is), and at least 1 % of that window's 99.9th percentile (for recordings
+    without noise). Peaks closer
     than ``min_separation_s`` are merged (the highest kept), so a ringing tick counts
     once.
     """
@@ -74,10 +79,22 @@ def block_candidates(
             "threshold": math.nan,
             "noise": math.nan,
         }
-    med = float(np.median(env))
-    sig = robust_sigma(env)
-    top = float(np.quantile(env, 0.999))
-    thr = max(med + k_sigma * sig, 0.01 * top, 1e-12)
+    # the background of each window of the block: a recording that starts (or pauses)
+    # in silence must not lower the threshold where the clock is heard, or every faint
+    # sound of its beats becomes a candidate of the largest weight
+    w = max(int(round(THRESHOLD_WINDOW_S / frame_s)), 1)
+    bounds = list(range(0, env.size, w))
+    if len(bounds) > 1 and env.size - bounds[-1] < w // 2:
+        bounds.pop()  # a short last window joins the one before
+    bounds.append(env.size)
+    thr = np.empty(env.size)
+    meds = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        e = env[a:b]
+        med = float(np.median(e))
+        top = float(np.quantile(e, 0.999))
+        thr[a:b] = max(med + k_sigma * robust_sigma(e), 0.01 * top, 1e-12)
+        meds.append(med)
     dist = max(int(round(min_separation_s / frame_s)), 1)
     peaks, props = signal.find_peaks(env, height=thr, distance=dist)
     amp = props["peak_heights"].astype(np.float64)
@@ -87,9 +104,9 @@ def block_candidates(
             np.float64
         ),
         "amplitude": amp,
-        "weight": np.clip(1.0 + np.log(amp / thr), 1.0, 4.0),
-        "threshold": thr,
-        "noise": med,
+        "weight": np.clip(1.0 + np.log(amp / thr[peaks]), 1.0, 4.0),
+        "threshold": float(np.median(thr)),
+        "noise": float(np.median(meds)),
     }
 
 
@@ -175,16 +192,22 @@ def estimate_beat(
        side silent) or the period (a clock out of beat: the two beat intervals differ
        and the half-way peak is split in two). It is the period when somewhere
        between 15 % and 85 % of it the correlation peaks at a quarter of its height
-       or more — the other side's ticks, wherever they fall.
+       or more — the other side's ticks, wherever they fall — unless half of it is
+       shorter than the shortest beat searched for: then the inner peak is another
+       sound of each beat, and the lag is the beat.
     3. The period is refined on its peak.
 
     A beat counts as detected when at least ``min_confidence`` of the onset weight
     recurs one period later and that is ``min_significance`` standard deviations above
     chance.
     """
-    n = min(n_frames, MAX_ACF_FRAMES)
-    use = cands.frame < n
-    f = cands.frame[use]
+    # the span the sounds occupy: chance pairs are counted over it, so that silence
+    # before the clock starts (or after it stops) does not pass for a correlation at
+    # every short lag
+    first = int(cands.frame.min()) if cands.frame.size else 0
+    use = (cands.frame >= first) & (cands.frame < first + MAX_ACF_FRAMES)
+    f = cands.frame[use] - first
+    n = min(int(f.max()) + 1, n_frames - first) if f.size else 0
     if f.size < 4:
         raise HorolabError(
             f"no detectable beat: found {f.size} tick-like sounds, too few to find a beat "
@@ -264,6 +287,10 @@ def estimate_beat(
     tol_in = max(tolerance * inner[k_in], 2 * frame_s)
     _, sd_in = window(inner[k_in] - tol_in, inner[k_in] + tol_in)
     two_sided = inner_scores[k_in] >= 0.25 * best_score and inner_scores[k_in] >= 4.0 * sd_in
+    if two_sided and 0.5 * best < min_beat_s * (1 - tolerance) <= best:
+        # half of it is no beat: the inner peak is another sound of each beat (a quiet
+        # start lowers the threshold until the beat's later sounds count), not a side
+        two_sided = False
     period0 = best if two_sided else 2.0 * best
     beat0 = 0.5 * period0
     if not min_beat_s * (1 - tolerance) <= beat0 <= max_beat_s * (1 + tolerance):

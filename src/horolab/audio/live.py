@@ -312,7 +312,12 @@ class LiveMeter:
             mine = (t_abs >= lo_report / self.fs) & (t_abs < hi_report / self.fs)
             mine &= result.beats.accepted
             n_new = int(mine.sum())
-            if self.first is None:
+            if self.first is None:  # its excerpt's time from the start of the stream
+                ex = result.excerpt
+                if ex is not None:
+                    result = replace(
+                        result, excerpt=replace(ex, start_s=ex.start_s + start / self.fs)
+                    )
                 self.first = result
             if result.lift is not None:
                 self.last_lift_reason = result.lift.reason
@@ -325,6 +330,12 @@ class LiveMeter:
                 own["time_s"] = _continue_times(
                     own["time_s"], own["side"], self._last_by_side, result.summary.mean_period_s
                 )
+                if self._last is not None:  # a beat the stretch before reported already
+                    half = 0.5 * result.summary.mean_beat_interval_s
+                    new = own["time_s"] > self._last[0] + (half if math.isfinite(half) else 0.0)
+                    own = {k: v[new] for k, v in own.items()}
+                    n_new = int(new.sum())
+            if n_new:
                 self._last = (float(own["time_s"][-1]), int(own["side"][-1]))
                 for sd in (1, -1):
                     if np.any(own["side"] == sd):
