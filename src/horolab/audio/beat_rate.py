@@ -7,6 +7,7 @@ range of clocks and watches, 0.1 s (36,000 beats per hour) to 3 s (1,200).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -89,7 +90,7 @@ def block_candidates(
     bounds.append(env.size)
     thr = np.empty(env.size)
     meds = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
+    for a, b in itertools.pairwise(bounds):
         e = env[a:b]
         med = float(np.median(e))
         top = float(np.quantile(e, 0.999))
