@@ -9,7 +9,7 @@ lie away from its edges (each beat is reported by exactly one stretch) go to
 :meth:`LiveMeter.result` summarises them — the whole run's rate, beat error and
 amplitude, from the beats the updates measured, so no audio is kept (a run of days would
 need gigabytes of it) and nothing is measured twice. Memory is one stretch of audio and
-a few numbers per beat (~60 bytes, 6 MB a day at 28,800 beats per hour).
+five numbers per beat (40 bytes: 28 MB a day at 28,800 beats per hour).
 
 The first stretch that shows the clock learns it: the beat interval, each side's tick
 template and the templates of the sounds inside a beat (a
