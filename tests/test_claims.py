@@ -65,12 +65,15 @@ def test_decision_rules_on_both_sides():
     w = Within(1.15, 1.25, max_half=0.035)
     assert w(1.20, 0.01, 2.0) is True
     assert w(1.28, 0.01, 2.0) is False  # 1.28 − 0.02 > 1.25
-    assert w(1.27, 0.02, 2.0) is None  # half-width 0.04: no power
+    assert w(1.27, 0.02, 2.0) is None  # reaches the band, half-width 0.04: no power
+    assert w(1.40, 0.05, 2.0) is False  # half-width 0.1, yet the band is missed: rejected
+    assert w(1.05, 0.03, 2.0) is False  # below the band, however uncertain
     near = Nearer(1.2, 1.27, 0.035)
     assert near(1.21, 0.005, 2.0) is True
     assert near(1.25, 0.005, 2.0) is False  # nearer 1.27
     assert near(1.235, 0.01, 2.0) is None  # reaches both
-    assert near(1.45, 0.1, 2.0) is None  # far off, but too uncertain to say
+    assert near(1.45, 0.1, 2.0) is False  # far off: contradicted, however uncertain
+    assert near(1.30, 0.1, 2.0) is None  # reaches 1.2, but cannot tell it from 1.27
     up = Above(0.0, resolution=0.1)
     assert up(0.3, 0.1, 2.0) is True
     assert up(0.0, 0.02, 2.0) is False  # any effect is below the resolution

@@ -189,3 +189,28 @@ def test_a_recording_gets_a_twin_for_the_simulated_panels(tmp_path):
     # the twin's length gives the recording's (fast) mean period, not the preset's 1.8 s
     meas, sim = n["measured"]["mean_period_s"], n["simulated"]["mean_period_s"]
     assert sim == pytest.approx(meas, rel=2e-4) and abs(meas - 1.8) > 5e-4
+
+
+def test_a_figure_asks_for_more_seeds_only_under_the_paper_grade_default(tmp_path):
+    import types
+
+    import matplotlib.pyplot as plt
+
+    from horolab.figures.base import Context
+    from horolab.figures.run import compute_seeds
+
+    def compute(ctx):
+        return types.SimpleNamespace(figure=plt.figure(), replicate=ctx.replicate)
+
+    module = types.SimpleNamespace(compute=compute, PAPER_SEEDS=5)
+
+    def seeds(**kw) -> list[int]:
+        outs = compute_seeds(module, Context(tmp_path, **kw))
+        for o in outs:
+            plt.close(o.figure)
+        return [o.replicate for o in outs]
+
+    assert seeds(seeds=3, default_seeds=True) == [0, 1, 2, 3, 4]  # the figure's own
+    assert seeds(seeds=3) == [0, 1, 2]  # the user's --seeds stands
+    assert seeds(seeds=3, default_seeds=True, quick=True) == [0, 1, 2]
+    assert seeds(seeds=1, default_seeds=True) == [0]  # one seed: no spread to judge on

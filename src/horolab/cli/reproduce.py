@@ -13,10 +13,12 @@ from ..seeds import check_seed
 
 #: Seeds per figure of a paper-grade run. At paper grade one seed's Fig. 5 slope
 #: scatters by 0.01 (Q = 1000) to 0.04 (Q = 4000) from seed to seed; with 8 seeds the
-#: 95 % half-width t(7)·sd/√8 is at most 0.035, inside the ±0.05 a slope must be known
-#: to, so the slope verdicts are the same as one seed's (both "no") rather than
-#: undecided. Box-counting D scatters by about ±0.1 per seed and would need some 40
-#: seeds to tell 1.2 from 1.27: its claims stay "not judged" (README).
+#: 95 % half-width t(7)·sd/√8 is 0.02–0.06, and both slopes' intervals miss 1 for either
+#: root seed tried (2024, 7), so both verdicts are "no" whichever root. A figure whose
+#: statistic needs more asks for more (``PAPER_SEEDS``): the period histogram's excess
+#: kurtosis scatters by ±0.075 per seed, and at 8 seeds the spread's own scatter moved
+#: its interval's upper end from 0.04 (root 7) to 0.15 (root 2024), across the 0.1 that
+#: decides "no"; at 16 it stays below.
 DEFAULT_SEEDS = 8
 #: Seeds per figure under --quick: the fewest that give a spread for every statistic.
 DEFAULT_SEEDS_QUICK = 3
@@ -101,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
         recording=recording,
         cache=not args.no_cache,
         seeds=seeds,
+        default_seeds=args.seeds is None,
     )
     reproduce(
         args.figures, ctx, force=args.force, log=lambda msg: print(msg, file=sys.stderr, flush=True)

@@ -62,6 +62,9 @@ class Context:
     progress: bool | None = None
     cache: bool = True
     seeds: int = 1
+    #: True when ``seeds`` is the paper-grade default rather than the user's ``--seeds``:
+    #: a figure may then ask for more (its ``PAPER_SEEDS``).
+    default_seeds: bool = False
     replicate: int = 0
     simulations_run: int = 0
     simulations_cached: int = 0

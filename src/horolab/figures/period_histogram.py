@@ -18,6 +18,10 @@ from .common import correlated_errors, new_figure
 from .measured import measured_record, simulated_config
 
 NAME = "period-histogram"
+#: Seeds of a paper-grade run (see ``horolab.cli.reproduce.DEFAULT_SEEDS``): the excess
+#: kurtosis scatters by ±0.075 per seed, and its "no" needs the upper end of its 95 %
+#: interval below 0.1 whichever the root seed.
+PAPER_SEEDS = 16
 LABEL = "fig_3"
 TITLE = "Period distribution: measured and simulated"
 CAPTION = (

@@ -32,6 +32,10 @@ def prepare_out_dir(out_dir: Path, force: bool) -> None:
 def compute_seeds(module, ctx: Context) -> list[FigureOutput]:
     """The figure's outputs for seed indices 0 … ``ctx.seeds − 1``.
 
+    Under the paper-grade default (no ``--seeds``), a figure whose statistic needs more
+    seeds for a verdict that does not flip with the root seed asks for them
+    (``PAPER_SEEDS``).
+
     A figure without randomness of its own (``SEEDED = False``: noiseless, or only the
     measured clock) is made once. A module with ``combine(outputs)`` draws its figure
     from every seed (say, error bars from the spread over seeds); otherwise the figure
@@ -40,6 +44,8 @@ def compute_seeds(module, ctx: Context) -> list[FigureOutput]:
     import matplotlib.pyplot as plt
 
     n = ctx.seeds if getattr(module, "SEEDED", True) else 1
+    if ctx.default_seeds and not ctx.quick and n > 1:
+        n = max(n, getattr(module, "PAPER_SEEDS", n))
     outputs = []
     try:
         for i in range(n):

@@ -111,9 +111,11 @@ def estimate(per_seed: Sequence[Stat | NotJudged], needs_seeds: str = "") -> Est
 class Within:
     """Consistent with the band [lo, hi] at 95 %, with the power to tell ``max_half`` apart.
 
-    ``None`` (not judged) when the 95 % half-width exceeds ``max_half``: the run cannot
-    tell the paper's value from one ``max_half`` away. ``False`` when the whole
-    interval lies outside the band.
+    ``False`` when the whole 95 % interval lies outside the band: the paper's value is
+    contradicted, however wide the interval (a rejection needs no power). ``None`` (not
+    judged) when the interval reaches the band but its half-width exceeds ``max_half``:
+    the run cannot tell the paper's value from one ``max_half`` away, so agreement
+    would mean nothing. ``True`` otherwise.
     """
 
     lo: float
@@ -122,18 +124,20 @@ class Within:
 
     def __call__(self, value: float, se: float, crit: float) -> bool | None:
         half = crit * se
+        if value + half < self.lo or value - half > self.hi:
+            return False
         if self.max_half is not None and half > self.max_half:
             return None
-        return not (value + half < self.lo or value - half > self.hi)
+        return True
 
     def words(self, scale: str = "") -> str:
         band = f"{self.lo:.4g}" if self.lo == self.hi else f"[{self.lo:.4g}, {self.hi:.4g}]"
         power = (
-            f"; not judged if the 95 % half-width exceeds {self.max_half:.3g}"
+            f"; not judged if it does and the 95 % half-width exceeds {self.max_half:.3g}"
             if self.max_half is not None
             else ""
         )
-        return f"{scale}the 95 % interval overlaps {band}{power}"
+        return f"{scale}the 95 % interval overlaps {band} (no: it misses it){power}"
 
 
 @dataclass(frozen=True)
@@ -141,10 +145,11 @@ class Nearer:
     """Within ``tol`` of ``target`` at 95 %, and distinguishable from ``rival``.
 
     For a value the paper prefers over a rival (D ≈ 1.2 for Maxwell–Boltzmann noise
-    against 1.27 for Gaussian noise): ``True`` when the 95 % interval, widened by
-    ``tol``, reaches ``target`` but not ``rival``; ``None`` when it reaches both, or when
-    the 95 % half-width alone exceeds half the distance between them (the run cannot
-    tell them apart); ``False`` when it does not reach ``target``.
+    against 1.27 for Gaussian noise): ``False`` when the 95 % interval, widened by
+    ``tol``, does not reach ``target`` (contradicted, however wide the interval);
+    ``None`` when it reaches both, or when it reaches ``target`` but the 95 % half-width
+    alone exceeds half the distance between them (the run cannot tell them apart);
+    ``True`` when it reaches ``target`` and not ``rival``.
     """
 
     target: float
@@ -152,19 +157,21 @@ class Nearer:
     tol: float
 
     def __call__(self, value: float, se: float, crit: float) -> bool | None:
+        half = crit * se + self.tol
+        if abs(value - self.target) > half:
+            return False
         if crit * se > abs(self.target - self.rival) / 2:
             return None
-        half = crit * se + self.tol
-        agrees = abs(value - self.target) <= half
-        if agrees and abs(value - self.rival) <= half:
+        if abs(value - self.rival) <= half:
             return None
-        return agrees
+        return True
 
     def words(self, scale: str = "") -> str:
         return (
             f"{scale}the 95 % interval widened by {self.tol:.3g} reaches {self.target:.4g} "
-            f"and not {self.rival:.4g}; not judged if it reaches both or its half-width "
-            f"exceeds {abs(self.target - self.rival) / 2:.3g}"
+            f"and not {self.rival:.4g} (no: it does not reach {self.target:.4g}); not judged "
+            f"if it reaches both, or its half-width exceeds "
+            f"{abs(self.target - self.rival) / 2:.3g}"
         )
 
 
