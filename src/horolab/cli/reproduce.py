@@ -16,9 +16,10 @@ from ..seeds import check_seed
 #: 95 % half-width t(7)·sd/√8 is 0.02–0.06, and both slopes' intervals miss 1 for either
 #: root seed tried (2024, 7), so both verdicts are "no" whichever root. A figure whose
 #: statistic needs more asks for more (``PAPER_SEEDS``): the period histogram's excess
-#: kurtosis scatters by ±0.075 per seed, and at 8 seeds the spread's own scatter moved
-#: its interval's upper end from 0.04 (root 7) to 0.15 (root 2024), across the 0.1 that
-#: decides "no"; at 16 it stays below.
+#: kurtosis scatters by ±0.075 per seed, and at 8 seeds the spread's own scatter put
+#: its interval's upper end at 0.04 (root 7) and 0.15 (root 2024), either side of the
+#: 0.1 that decides "no"; at 16 seeds it is 0.074 and 0.097, both below (the latter
+#: only just: a root seed may still find it undecided).
 DEFAULT_SEEDS = 8
 #: Seeds per figure under --quick: the fewest that give a spread for every statistic.
 DEFAULT_SEEDS_QUICK = 3
