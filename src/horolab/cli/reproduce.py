@@ -19,7 +19,10 @@ from ..seeds import check_seed
 #: kurtosis scatters by ±0.075 per seed, and at 8 seeds the spread's own scatter put
 #: its interval's upper end at 0.04 (root 7) and 0.15 (root 2024), either side of the
 #: 0.1 that decides "no"; at 16 seeds it is 0.074 and 0.097, both below (the latter
-#: only just: a root seed may still find it undecided).
+#: only just: a root seed may still find it undecided). The converged box-counting D
+#: scatters by about ±0.05 per seed (not the ±0.1 once feared): at 8 seeds the 95 %
+#: half-width was 0.018 (root 2024) and 0.042 (root 7) for Gaussian noise, either side
+#: of the 0.035 that tells 1.2 from 1.27, so dimension-vs-length also runs 16.
 DEFAULT_SEEDS = 8
 #: Seeds per figure under --quick: the fewest that give a spread for every statistic.
 DEFAULT_SEEDS_QUICK = 3

@@ -27,6 +27,10 @@ from .base import Context, FigureOutput, clock_with, tidy
 from .common import new_figure
 
 NAME = "dimension-vs-length"
+#: Seeds of a paper-grade run (see ``horolab.cli.reproduce.DEFAULT_SEEDS``): the
+#: converged D scatters by about ±0.05 per seed, and telling 1.2 from 1.27 needs the
+#: 95 % half-width under 0.035 whichever the root seed.
+PAPER_SEEDS = 16
 LABEL = "fig_dimt"
 TITLE = "Fractal dimension of the total error against record length"
 CAPTION = (
