@@ -52,7 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="N",
         help="run each figure's simulations for N seeds and judge every claim on the spread "
-        f"over them (default {DEFAULT_SEEDS_QUICK} with --quick, {DEFAULT_SEEDS} otherwise)",
+        f"over them (default {DEFAULT_SEEDS_QUICK} with --quick, {DEFAULT_SEEDS} otherwise, "
+        "and 16 for period-histogram and dimension-vs-length, whose statistics scatter more)",
     )
     p.add_argument(
         "--workers",
