@@ -240,7 +240,7 @@ RECOIL_LIFT_RAD = math.radians(3.0)
 @dataclass(frozen=True)
 class _LiftEscapement(Escapement):
     """An escapement that impulses the pendulum along its motion over the lift angle
-    λ around the centre (|α| < λ/2), and acts otherwise beyond it.
+    λ around the centre (``|α| < λ/2``), and acts otherwise beyond it.
 
     The pendulum is released (the wheel drops, the tick) where it leaves the lift
     region outwards; below an amplitude of λ/2 it never is, and the clock stops
@@ -281,7 +281,7 @@ class _LiftEscapement(Escapement):
 class DeadbeatEscapement(_LiftEscapement):
     """Graham's deadbeat escapement (docs/model.md, C4a).
 
-    Over the lift, |α| < λ/2, the escape wheel impulses the pallets along the motion,
+    Over the lift, ``|α| < λ/2``, the escape wheel impulses the pallets along the motion,
     M·sgn(α'); beyond it a tooth rests on a dead (locking) face, concentric with the
     pivot, so the wheel neither drives nor recoils: it only rubs, with a Coulomb
     friction torque −μ·M·sgn(α') opposing the motion (the normal force is set by the
@@ -327,7 +327,7 @@ class DeadbeatEscapement(_LiftEscapement):
 class RecoilEscapement(_LiftEscapement):
     """The anchor (recoil) escapement (docs/model.md, C4a).
 
-    Over the lift, |α| < λ/2, the impulse M·sgn(α') as the deadbeat's; beyond it the
+    Over the lift, ``|α| < λ/2``, the impulse M·sgn(α') as the deadbeat's; beyond it the
     pallet's face is inclined to the wheel, whose torque keeps pushing it back toward
     the centre, −M·sgn(α): on the way out the pendulum drives the wheel backwards (the
     recoil), on the way back the wheel returns the work. For amplitudes beyond λ/2 the
