@@ -121,9 +121,7 @@ def _continue_sides(
     return -side if np.mean(side == expected) < 0.5 else side
 
 
-def _stretch_beat_error_sd(
-    kept: list[dict[str, np.ndarray]], number: np.ndarray, beat_s: float
-) -> float:
+def _stretch_beat_error_sd(kept: list[dict[str, np.ndarray]], number: np.ndarray) -> float:
     """The standard error of the beat error from its spread over the stretches, ms.
 
     Each stretch times its beats with templates aligned on its own audio (or the first
@@ -235,8 +233,7 @@ class LiveMeter:
         self.last_lift_reason: str | None = None
         self.last_note: str | None = None  # why the last stretch that failed gave nothing
         self._kept: list[dict[str, np.ndarray]] = []  # the beats reported, per stretch
-        self._last: tuple[float, int] | None = None  # time and side of the last one
-        self._last_by_side: dict[int, float] = {}  # each side's last beat time
+        self._last_by_side: dict[int, float] = {}  # each side's last reported beat time
         self._dir = tempfile.TemporaryDirectory(prefix="horolab-live-")
 
     def close(self) -> None:
@@ -293,6 +290,38 @@ class LiveMeter:
         self.model = result.model
         return result
 
+    @property
+    def _last(self) -> tuple[float, int] | None:
+        """Time and side of the last beat reported (None before the first)."""
+        if not self._last_by_side:
+            return None
+        side = max(self._last_by_side, key=self._last_by_side.__getitem__)
+        return self._last_by_side[side], side
+
+    def _continue(
+        self, own: dict[str, np.ndarray], time_s: np.ndarray, result: Any
+    ) -> dict[str, np.ndarray]:
+        """A stretch's own beats (times from the stream's start), continuing those before.
+
+        Their sides keep the earlier names, their times the earlier sounds, and a beat
+        the stretch before reported already (within half a beat of the last one) is
+        dropped.
+        """
+        own["time_s"] = time_s
+        if not time_s.size:
+            return own
+        s = result.summary
+        own["side"] = _continue_sides(time_s, own["side"], self._last, s.mean_beat_interval_s)
+        own["time_s"] = _continue_times(
+            own["time_s"], own["side"], self._last_by_side, s.mean_period_s
+        )
+        last = self._last
+        if last is None:
+            return own
+        half = 0.5 * s.mean_beat_interval_s
+        new = own["time_s"] > last[0] + (half if math.isfinite(half) else 0.0)
+        return {k: v[new] for k, v in own.items()}
+
     def _measure(self, final: bool) -> None:
         x = np.concatenate(self._buf) if self._buf else np.zeros(0, np.float32)
         start = self._buf_start
@@ -321,22 +350,9 @@ class LiveMeter:
                 self.first = result
             if result.lift is not None:
                 self.last_lift_reason = result.lift.reason
+            own = self._continue({k: v[mine] for k, v in cols.items()}, t_abs[mine], result)
+            n_new = int(own["time_s"].size)
             if n_new:
-                own = {k: v[mine] for k, v in cols.items()}
-                own["time_s"] = t_abs[mine]
-                own["side"] = _continue_sides(
-                    own["time_s"], own["side"], self._last, result.summary.mean_beat_interval_s
-                )
-                own["time_s"] = _continue_times(
-                    own["time_s"], own["side"], self._last_by_side, result.summary.mean_period_s
-                )
-                if self._last is not None:  # a beat the stretch before reported already
-                    half = 0.5 * result.summary.mean_beat_interval_s
-                    new = own["time_s"] > self._last[0] + (half if math.isfinite(half) else 0.0)
-                    own = {k: v[new] for k, v in own.items()}
-                    n_new = int(new.sum())
-            if n_new:
-                self._last = (float(own["time_s"][-1]), int(own["side"][-1]))
                 for sd in (1, -1):
                     if np.any(own["side"] == sd):
                         self._last_by_side[sd] = float(own["time_s"][own["side"] == sd][-1])
@@ -412,7 +428,7 @@ class LiveMeter:
         periods = same_side_periods(beats, 1)
         missed = int(number[-1] + 1 - t.size)
         summary = summarize(beats, periods, method, nominal_period_s, beats_missed=missed)
-        be_err = _stretch_beat_error_sd(self._kept, number, beat_s)
+        be_err = _stretch_beat_error_sd(self._kept, number)
         if math.isfinite(be_err) and not be_err <= summary.beat_error_uncertainty_ms:
             summary = replace(summary, beat_error_uncertainty_ms=be_err)
         lift_m = None

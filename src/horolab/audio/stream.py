@@ -13,7 +13,7 @@ error.
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import BinaryIO
@@ -245,12 +245,8 @@ def spool(
     blocks: Iterator[np.ndarray],
     fmt: StreamFormat,
     path: str | Path,
-    on_block: Callable[[np.ndarray, int], None] | None = None,
 ) -> int:
-    """Write decoded blocks into a WAV at ``path``; returns the frames written.
-
-    ``on_block(block, frames_before)`` is called for every block after it is written.
-    """
+    """Write decoded blocks into a WAV at ``path``; returns the frames written."""
     import soundfile as sf
 
     n = 0
@@ -264,8 +260,6 @@ def spool(
     ) as fh:
         for block in blocks:
             fh.write(block)
-            if on_block is not None:
-                on_block(block, n)
             n += block.shape[0]
     return n
 
