@@ -308,6 +308,9 @@ def run(args: argparse.Namespace) -> int:
         raise HorolabError("--live is for a stream: RECORDING - or --device")
     if args.resume and not args.log:
         raise HorolabError("--resume carries on in a --log FILE.csv; give --log")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        # checked here too: a stream or a sound card stops after it, before any file exists
+        raise HorolabError(f"--duration {args.duration} must be a finite number of seconds > 0")
     if args.live and args.start is not None:
         raise HorolabError("--start does not apply to --live: the updates follow the stream")
     if args.live and not (math.isfinite(args.update_s) and args.update_s >= 2):
