@@ -281,3 +281,23 @@ def test_without_the_lift_every_stretch_refers_to_the_same_sounds(monkeypatch, c
     assert final["beats_found"] >= ref["beats_found"] - 2
     assert final["sigma_period_s"] < 3 * ref["sigma_period_s"]
     assert final["rate_uncertainty_s_per_day"] < 3 * ref["rate_uncertainty_s_per_day"]
+
+
+def test_the_beat_errors_spread_over_stretches_gives_its_standard_error():
+    from horolab.audio.live import _stretch_beat_error_sd
+
+    b = 0.125
+
+    def chunk(first: int, offset_s: float) -> dict:
+        n = np.arange(first, first + 40)
+        side = np.where(n % 2 == 0, 1, -1)
+        t = n * b + np.where(side == 1, offset_s, 0.0)
+        ones = np.ones(n.size)
+        return {"time_s": t, "side": side, "quality": ones, "amplitude": ones}
+
+    kept = [chunk(0, 1e-4), chunk(40, 3e-4)]
+    number = np.arange(80)
+    # two stretches whose +1 beats sit 0.1 and 0.3 ms late: |0.3 − 0.1| / 2 ms
+    assert _stretch_beat_error_sd(kept, number) == pytest.approx(0.1, rel=1e-6)
+    assert _stretch_beat_error_sd([chunk(0, 2e-4), chunk(40, 2e-4)], number) == pytest.approx(0.0)
+    assert np.isnan(_stretch_beat_error_sd(kept[:1], number[:40]))
