@@ -62,8 +62,14 @@ from .rules import escapement_torque, event_tick, noise_torque
 @njit(cache=True, nogil=True)
 def rk4(a, w, h, k, c, f):
     """One RK4 step of α' = ω, ω' = −k sin α − c ω + f (f held), length h."""
+    return rk4_sin(a, w, math.sin(a), h, k, c, f)
+
+
+@njit(cache=True, nogil=True)
+def rk4_sin(a, w, sin_a, h, k, c, f):
+    """:func:`rk4` with sin α at the start given (the previous step's end has it)."""
     k1a = w
-    k1w = -k * math.sin(a) - c * w + f
+    k1w = -k * sin_a - c * w + f
     a2 = a + 0.5 * h * k1a
     w2 = w + 0.5 * h * k1w
     k2a = w2
@@ -96,15 +102,25 @@ def dissipation(gamma, w0, w1, g0, g1, h, th):
 
 
 @njit(cache=True, nogil=True)
-def segment(acc, t0, a0, w0, h, k, c, gamma, inv_i, m, xi, cross, nc):
-    """Integrate one segment with torques held; record crossings. Returns (a1, w1, nc).
+def segment(acc, t0, a0, w0, sin_a0, h, k, c, gamma, inv_i, m, xi, cross, nc):
+    """Integrate one segment with torques held; record crossings.
 
-    ``acc`` = [E_in, E_diss, E_noise, α_max, α_min]; ``t0`` = time at the segment start.
+    Returns (a1, w1, sin α1, nc). ``acc`` = [E_in, E_diss, E_noise, α_max, α_min];
+    ``t0`` = time at the segment start; ``sin_a0`` = sin α0.
     """
     f = (m + xi) * inv_i
-    a1, w1 = rk4(a0, w0, h, k, c, f)
-    g0 = -k * math.sin(a0) - c * w0 + f
-    g1 = -k * math.sin(a1) - c * w1 + f
+    a1, w1 = rk4_sin(a0, w0, sin_a0, h, k, c, f)
+    sin_a1 = math.sin(a1)
+    g0 = -k * sin_a0 - c * w0 + f
+    g1 = -k * sin_a1 - c * w1 + f
+    nc = record(acc, t0, a0, w0, a1, w1, g0, g1, h, gamma, m, xi, cross, nc)
+    return a1, w1, sin_a1, nc
+
+
+@njit(cache=True, nogil=True)
+def record(acc, t0, a0, w0, a1, w1, g0, g1, h, gamma, m, xi, cross, nc):
+    """The bookkeeping of a segment integrated from (α0, ω0) to (α1, ω1) with slopes
+    g0, g1 of ω: extremes, energies, crossings (recorded in ``cross``). Returns nc."""
     # turning points
     if (w0 > 0.0 and w1 <= 0.0) or (w0 < 0.0 and w1 >= 0.0):
         th = omega_root(w0, w1, g0, g1, h)
@@ -135,7 +151,7 @@ def segment(acc, t0, a0, w0, h, k, c, gamma, inv_i, m, xi, cross, nc):
         acc[0] += m * da
         acc[1] += d_total
         acc[2] += xi * da
-    return a1, w1, nc
+    return nc
 
 
 @njit(cache=True, nogil=True)
@@ -186,6 +202,7 @@ def integrate_chunk_events(
     cap_c = cross.shape[0]
     cap_t = ticks.shape[0]
     done = 0
+    sin_a0 = math.sin(a0)
     for i in range(raw.shape[0]):
         if nc >= cap_c - 1 or nt >= cap_t:
             break
@@ -193,18 +210,22 @@ def integrate_chunk_events(
         t0 = n * dt
         m0 = escapement_torque(code, p0, p1, p2, a0, w0, s)
         f = (m0 + xi) * inv_i
-        a1, w1 = rk4(a0, w0, dt, k, c, f)
+        # the tentative step; where no event falls inside it, it is the step
+        a1, w1 = rk4_sin(a0, w0, sin_a0, dt, k, c, f)
+        sin_a1 = math.sin(a1)
+        g0 = -k * sin_a0 - c * w0 + f
+        g1 = -k * sin_a1 - c * w1 + f
         th = -1.0
         if code != E.NONE:
             m_end = escapement_torque(code, p0, p1, p2, a1, w1, s)
             if code == E.RELAY or m_end != m0:
-                g0 = -k * math.sin(a0) - c * w0 + f
-                g1 = -k * math.sin(a1) - c * w1 + f
                 th = event_fraction(code, p1, s, a0, a1, w0, w1, g0, g1, dt)
         if th < 0.0:
-            a1, w1, nc = segment(acc, t0, a0, w0, dt, k, c, gamma, inv_i, m0, xi, cross, nc)
+            nc = record(acc, t0, a0, w0, a1, w1, g0, g1, dt, gamma, m0, xi, cross, nc)
         else:
-            am, wm, nc = segment(acc, t0, a0, w0, th * dt, k, c, gamma, inv_i, m0, xi, cross, nc)
+            am, wm, sin_am, nc = segment(
+                acc, t0, a0, w0, sin_a0, th * dt, k, c, gamma, inv_i, m0, xi, cross, nc
+            )
             if code == E.RELAY:
                 # the relay always ticks where it flips
                 emit, side = True, (1.0 if s > 0.0 else -1.0)
@@ -217,11 +238,12 @@ def integrate_chunk_events(
                 ticks[nt, 0] = t0 + th * dt
                 ticks[nt, 1] = side
                 nt += 1
-            a1, w1, nc = segment(
+            a1, w1, sin_a1, nc = segment(
                 acc,
                 t0 + th * dt,
                 am,
                 wm,
+                sin_am,
                 (1.0 - th) * dt,
                 k,
                 c,
@@ -234,12 +256,13 @@ def integrate_chunk_events(
             )
         a0 = a1
         w0 = w1
+        sin_a0 = sin_a1
         n += 1
         done += 1
     st[ALPHA] = a0
     st[OMEGA] = w0
     st[RELAY] = s
-    st[SIN] = math.sin(a0)
+    st[SIN] = sin_a0
     st[E_IN] = acc[0]
     st[E_DISS] = acc[1]
     st[E_NOISE] = acc[2]
