@@ -143,3 +143,35 @@ def test_bad_periods_are_rejected():
         rate([1.0] * 5, reference_period_s=-1)
     with pytest.raises(HorolabError, match="all periods are equal"):
         accuracy([1.0] * 10)
+
+
+def test_tests_and_p_values_match_scipy_stats():
+    # the module computes these with scipy.special (scipy.stats takes a second to
+    # import): the same formulas, so they agree to round-off
+    rng = np.random.default_rng(21)
+    for p in (
+        1.8 + 0.009 * rng.standard_t(5, 3000),
+        2.0 + 1e-5 * rng.standard_normal(20000),
+        1.0 + 0.01 * rng.laplace(size=500),
+    ):
+        mu, sd = p.mean(), p.std(ddof=1)
+        t = tail_excess(p)
+        ref = stats.kurtosistest(p, alternative="greater")
+        assert t.kurtosis_z == pytest.approx(ref.statistic, rel=1e-12, abs=1e-12)
+        assert t.kurtosis_p_value == pytest.approx(ref.pvalue, rel=1e-10, abs=1e-300)
+        z = np.abs(p - mu) / sd
+        for tc in t.tails:
+            prob = 2.0 * stats.norm.sf(tc.threshold_sigma)
+            assert tc.expected == pytest.approx(p.size * prob, rel=1e-14)
+            obs = int(np.count_nonzero(z > tc.threshold_sigma))
+            assert tc.p_value == pytest.approx(
+                stats.binom.sf(obs - 1, p.size, prob), rel=1e-10, abs=1e-300
+            )
+        h = period_histogram(p)
+        cdf = stats.norm.cdf(h.bin_edges_s, loc=mu, scale=sd)
+        np.testing.assert_allclose(h.gaussian_counts, p.size * np.diff(cdf), rtol=1e-12)
+        assert h.chi2_p_value == pytest.approx(stats.chi2.sf(h.chi2, h.chi2_dof), rel=1e-10)
+        a = autocorrelation(p)
+        assert a.lag1_p_value == pytest.approx(2.0 * stats.norm.sf(abs(a.lag1_z)), rel=1e-12)
+    # no period beyond the threshold: P(X >= 0) = 1
+    assert tail_excess(np.array([1.0, 1.1] * 20), (5.0,)).tails[0].p_value == 1.0

@@ -158,3 +158,78 @@ def test_stability_rejects_bad_input():
         clock_stability([1.0] * 10)
     with pytest.raises(HorolabError, match="tau0_s"):
         stability(np.arange(10.0) ** 2, 0.0)
+
+
+# --- the module's own estimators against allantools, on the same data ----------------
+
+
+def _quiet_call(fn, *args, **kw):
+    with contextlib.redirect_stdout(io.StringIO()):
+        return fn(*args, **kw)
+
+
+def _reference_edf(alpha, m, n, modified):
+    """How the EDF was taken from allantools before (Greenhall, else the simple one)."""
+    try:
+        e = _quiet_call(
+            allantools.edf_greenhall, alpha=alpha, d=2, m=m, N=n, overlapping=True,
+            modified=modified,
+        )  # fmt: skip
+        e = float(e)
+        if np.isfinite(e) and e > 0:
+            return e
+    except (NotImplementedError, AssertionError, ZeroDivisionError):
+        pass
+    return float(_quiet_call(allantools.edf_simple, n, m, alpha))
+
+
+@pytest.mark.parametrize("n", [5, 17, 200, 4097, 100_001])
+def test_deviations_equal_allantools(n):
+    from horolab.analysis import _allan
+
+    rng = np.random.default_rng(n)
+    for x in (
+        np.cumsum(rng.standard_normal(n)),  # white FM
+        rng.standard_normal(n),  # white PM
+        1e-3 * np.cumsum(np.cumsum(rng.standard_normal(n))),  # random-walk FM
+    ):
+        tau0 = 1.8000510097220042
+        rate = 1.0 / tau0
+        ms = 2 ** np.arange(int(np.log2(max(1, (n - 1) // 2))) + 1)
+        taus = ms * tau0
+        for ours, ref in (
+            (_allan.oadev(x, taus * rate, rate), allantools.oadev),
+            (_allan.mdev(x, taus * rate, rate), allantools.mdev),
+        ):
+            t_r, d_r, _, n_r = _quiet_call(ref, x, rate=rate, data_type="phase", taus=taus)
+            np.testing.assert_array_equal(ours[0], t_r)
+            np.testing.assert_allclose(ours[1], d_r, rtol=1e-12, atol=0)
+            np.testing.assert_array_equal(ours[2], n_r)
+        st = stability(x, tau0, af=ms[ms <= (n - 1) // 2]) if n > 5 else None
+        if st is not None:
+            t_r, d_r, _, n_r = _quiet_call(allantools.tdev, x, rate=rate, taus=st.tdev.tau_s)
+            np.testing.assert_allclose(st.tdev.value, d_r, rtol=1e-12, atol=0)
+
+
+def test_edf_and_confidence_intervals_equal_allantools():
+    from horolab.analysis import _allan
+    from horolab.analysis.stability import ONE_SIGMA, _edf
+
+    for n in (10, 31, 257, 4097, 1_000_001):
+        for m in (1, 2, 3, 8, 33, 64, 1024, 65536):
+            if m > (n - 1) // 4 and m != 1:
+                continue
+            for alpha in (4, 3, 2, 1, 0, -1, -2, -3):
+                for modified in (False, True):
+                    ours = _edf(alpha, m, n, modified)
+                    if alpha in (4, 3, -3):  # outside Greenhall's tables: the simple formula
+                        assert ours == n - 1
+                    ref = _reference_edf(alpha, m, n, modified)
+                    assert ours == pytest.approx(ref, rel=1e-12), (n, m, alpha, modified)
+                    for conf in (ONE_SIGMA, 0.95):
+                        lo, hi = _allan.confidence_intervals(
+                            np.array([0.3]), np.array([ours]), conf
+                        )
+                        r_lo, r_hi = _quiet_call(allantools.confidence_interval, 0.3, ref, ci=conf)
+                        assert lo[0] == pytest.approx(r_lo, rel=1e-12)
+                        assert hi[0] == pytest.approx(r_hi, rel=1e-12)

@@ -8,7 +8,7 @@ The parts, each usable alone:
 * :mod:`.total_error` — ``E_T(t) = Σ (T_i − T_R)``
 * :mod:`.fractal` — box counting (the paper's method), D vs length, Higuchi's dimension
 * :mod:`.hurst` — Hurst exponent by DFA and rescaled range
-* :mod:`.stability` — Allan, modified Allan and time deviation via allantools
+* :mod:`.stability` — Allan, modified Allan and time deviation (allantools' estimators)
 * :mod:`.report` — :func:`analyze_periods`, everything at once; :mod:`.plots` — figures
 * :mod:`.synthetic` — fractional Gaussian noise and other series with known answers
 """

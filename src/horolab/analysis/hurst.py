@@ -22,7 +22,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.special import gammaln
 
 from ..errors import require
 from ..results import Result
@@ -155,6 +154,8 @@ def expected_rs_white(n: ArrayLike) -> np.ndarray:
     extra factor ``(n - 1/2)/n`` is not applied: without it the formula matches Monte
     Carlo means of this module's R/S to 0.1 % at n = 16.)
     """
+    from scipy.special import gammaln
+
     sizes = np.asarray(n, dtype=np.int64)
     out = np.empty(sizes.size)
     for j, m in enumerate(sizes):

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import stats
 
 from ..errors import require
 from ..results import Result
@@ -21,6 +20,59 @@ from ._validate import period_series
 
 #: Fewest periods for moments (skewness and kurtosis need a few more than 2).
 MIN_PERIODS = 4
+
+
+def _central_moments(p: np.ndarray) -> tuple[float, float, float]:
+    """``m2, m3, m4``: the biased central moments (scipy.stats' ``_moment``, one pass)."""
+    d = p - p.mean()
+    d2 = d**2
+    return float(np.mean(d2)), float(np.mean(d2 * d)), float(np.mean(d2 * d2))
+
+
+def _skew_kurtosis(p: np.ndarray) -> tuple[float, float]:
+    """Adjusted skewness ``G1`` and bias-corrected excess kurtosis ``G2`` (the formulas of
+    ``scipy.stats.skew(bias=False)`` and ``kurtosis(bias=False)``); NaN when constant."""
+    n = float(p.size)
+    m2, m3, m4 = _central_moments(p)
+    if m2 <= (np.finfo(np.float64).eps * float(p.mean())) ** 2:
+        return float("nan"), float("nan")
+    skew = ((n - 1.0) * n) ** 0.5 / (n - 2.0) * m3 / m2**1.5
+    kurt = 1.0 / (n - 2) / (n - 3) * ((n**2 - 1.0) * m4 / m2**2.0 - 3 * (n - 1) ** 2.0)
+    return float(skew), float(kurt)
+
+
+def _normal_sf(z):
+    """Upper tail of the standard normal (``scipy.stats.norm.sf``)."""
+    from scipy.special import ndtr
+
+    return ndtr(-np.asarray(z, dtype=np.float64))
+
+
+def _kurtosis_test(p: np.ndarray) -> tuple[float, float]:
+    """Anscombe–Glynn test of the kurtosis, one-sided (heavier tails): ``(z, p)``, the
+    formulas of ``scipy.stats.kurtosistest(alternative="greater")``."""
+    n = float(p.size)
+    m2, _, m4 = _central_moments(p)
+    if m2 <= (np.finfo(np.float64).eps * float(p.mean())) ** 2:
+        return float("nan"), float("nan")
+    b2 = m4 / m2**2.0
+    e = 3.0 * (n - 1) / (n + 1)
+    varb2 = 24.0 * n * (n - 2) * (n - 3) / ((n + 1) * (n + 1.0) * (n + 3) * (n + 5))
+    x = (b2 - e) / varb2**0.5
+    sqrtbeta1 = (
+        6.0
+        * (n * n - 5 * n + 2)
+        / ((n + 7) * (n + 9))
+        * ((6.0 * (n + 3) * (n + 5)) / (n * (n - 2) * (n - 3))) ** 0.5
+    )
+    a = 6.0 + 8.0 / sqrtbeta1 * (2.0 / sqrtbeta1 + (1 + 4.0 / (sqrtbeta1**2)) ** 0.5)
+    term1 = 1 - 2 / (9.0 * a)
+    denom = 1 + x * (2 / (a - 4.0)) ** 0.5
+    if denom == 0.0:
+        return float("nan"), float("nan")
+    term2 = np.sign(denom) * ((1 - 2.0 / a) / abs(denom)) ** (1 / 3)
+    z = (term1 - term2) / (2 / (9.0 * a)) ** 0.5
+    return float(z), float(_normal_sf(z))
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,8 +108,7 @@ def period_statistics(periods_s: ArrayLike) -> PeriodStatistics:
     p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
     sd = float(p.std(ddof=1))
     if sd > 0:
-        skew = float(stats.skew(p, bias=False))
-        kurt = float(stats.kurtosis(p, fisher=True, bias=False))
+        skew, kurt = _skew_kurtosis(p)
     else:
         skew = kurt = float("nan")
     return PeriodStatistics(
@@ -119,7 +170,9 @@ def _pooled_chi2(obs: np.ndarray, exp: np.ndarray) -> tuple[float, int, float]:
         return float("nan"), max(dof, 0), float("nan")
     o, e = np.array(o_bins), np.array(e_bins)
     chi2 = float(np.sum((o - e) ** 2 / e))
-    return chi2, dof, float(stats.chi2.sf(chi2, dof))
+    from scipy.special import chdtrc  # scipy.stats.chi2.sf
+
+    return chi2, dof, float(chdtrc(dof, chi2))
 
 
 def period_histogram(periods_s: ArrayLike, bins: int | None = None) -> PeriodHistogram:
@@ -142,7 +195,9 @@ def period_histogram(periods_s: ArrayLike, bins: int | None = None) -> PeriodHis
         nb = int(bins)
     counts, edges = np.histogram(p, bins=nb)
     if sd > 0:
-        cdf = stats.norm.cdf(edges, loc=mu, scale=sd)
+        from scipy.special import ndtr  # scipy.stats.norm.cdf
+
+        cdf = ndtr((edges - mu) / sd)
         gauss = p.size * np.diff(cdf)
         chi2, dof, pv = _pooled_chi2(counts.astype(np.float64), gauss)
     else:
@@ -209,9 +264,11 @@ def tail_excess(
     p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
     mu, sd = float(p.mean()), float(p.std(ddof=1))
     z = np.abs(p - mu) / sd if sd > 0 else np.zeros_like(p)
+    from scipy.special import bdtrc  # P(X > k) of a binomial: scipy.stats.binom.sf
+
     tails = []
     for thr in thresholds_sigma:
-        prob = float(2.0 * stats.norm.sf(thr))
+        prob = float(2.0 * _normal_sf(thr))
         obs = int(np.count_nonzero(z > thr))
         exp = p.size * prob
         tails.append(
@@ -220,12 +277,11 @@ def tail_excess(
                 observed=obs,
                 expected=exp,
                 ratio=obs / exp,
-                p_value=float(stats.binom.sf(obs - 1, p.size, prob)),
+                p_value=float(bdtrc(obs - 1, p.size, prob)) if obs > 0 else 1.0,
             )
         )
     if p.size >= 20 and sd > 0:
-        res = stats.kurtosistest(p, alternative="greater")
-        kz, kp = float(res.statistic), float(res.pvalue)
+        kz, kp = _kurtosis_test(p)
     else:
         kz = kp = float("nan")
     return TailExcess(tails=tuple(tails), kurtosis_z=kz, kurtosis_p_value=kp)
@@ -276,5 +332,5 @@ def autocorrelation(periods_s: ArrayLike, max_lag: int | None = None) -> Autocor
         lag1=float(acf[1]),
         white_noise_band=1.96 / np.sqrt(n),
         lag1_z=z,
-        lag1_p_value=float(2.0 * stats.norm.sf(abs(z))),
+        lag1_p_value=float(2.0 * _normal_sf(abs(z))),
     )

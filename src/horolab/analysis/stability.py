@@ -1,4 +1,4 @@
-"""Frequency stability of the clock: Allan, modified Allan and time deviation (allantools).
+"""Frequency stability of the clock: Allan, modified Allan and time deviation.
 
 Conventions (the clock is its own sampler: one sample per period)
 -----------------------------------------------------------------
@@ -21,22 +21,22 @@ independent periods equals ``sigma_T^2 / T̄^2 = 1 / N``: the paper's accuracy
 Allan and time deviations. Confidence intervals use the noise type identified at each
 tau by the lag-1 autocorrelation method (Riley 2004) and Greenhall's equivalent degrees
 of freedom (allantools ``edf_greenhall``), chi-squared at the requested confidence.
+The estimators are allantools' (same formulas, same conventions), computed in
+:mod:`horolab.analysis._allan` with numpy and scipy.special.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
+import math
 from dataclasses import dataclass
 from typing import Any
 
-import allantools
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import special
 
 from ..errors import HorolabError, require
 from ..results import Result
+from . import _allan
 from ._validate import finite_series, need, optional, period_series, positive
 
 #: Fewest phase points per tau needed to identify the noise type (Riley).
@@ -45,7 +45,7 @@ NOISE_ID_MIN_POINTS = 30
 STOP_RATIO = 4
 #: Fewest periods for a stability analysis.
 MIN_PERIODS = 4
-ONE_SIGMA = float(special.erf(1 / np.sqrt(2)))
+ONE_SIGMA = math.erf(1 / math.sqrt(2))
 
 NOISE_NAMES = {
     2: "white phase (WPM)",
@@ -54,13 +54,6 @@ NOISE_NAMES = {
     -1: "flicker frequency (FFM)",
     -2: "random-walk frequency (RWFM)",
 }
-
-
-@contextlib.contextmanager
-def _quiet():
-    """allantools prints warnings to stdout; keep them off our JSON output."""
-    with contextlib.redirect_stdout(io.StringIO()):
-        yield
 
 
 def _lag1_acf(x: np.ndarray) -> float:
@@ -227,17 +220,12 @@ class Stability(Result):
 
 def _edf(alpha: int, m: int, n: int, modified: bool) -> float:
     try:
-        with _quiet():
-            e = allantools.edf_greenhall(
-                alpha=alpha, d=2, m=m, N=n, overlapping=True, modified=modified
-            )
-        e = float(e)
+        e = _allan.edf_greenhall(alpha, m, n, modified)
         if np.isfinite(e) and e > 0:
             return e
-    except (NotImplementedError, AssertionError, ZeroDivisionError):
+    except _allan.EdfUndefined:
         pass
-    with _quiet():
-        return float(allantools.edf_simple(n, m, alpha))
+    return float(_allan.edf_simple(n, m, alpha))
 
 
 def _curve(
@@ -251,22 +239,22 @@ def _curve(
     confidence: float,
 ) -> DeviationCurve:
     af = np.round(taus / tau0).astype(np.int64)
-    lo, hi, edfs = [], [], []
-    for v, m, a in zip(values, af, alphas, strict=True):
-        e = _edf(int(a), int(m), n_phase, modified=kind != "adev")
-        with _quiet():
-            low, high = allantools.confidence_interval(float(v), e, ci=confidence)
-        lo.append(low)
-        hi.append(high)
-        edfs.append(e)
+    edfs = np.array(
+        [
+            _edf(int(a), int(m), n_phase, modified=kind != "adev")
+            for m, a in zip(af, alphas, strict=True)
+        ],
+        dtype=np.float64,
+    )
+    lo, hi = _allan.confidence_intervals(values, edfs, confidence)
     return DeviationCurve(
         kind=kind,
         tau_s=taus,
         af=af,
         value=values,
-        ci_low=np.array(lo),
-        ci_high=np.array(hi),
-        edf=np.array(edfs),
+        ci_low=lo,
+        ci_high=hi,
+        edf=edfs,
         alpha=np.asarray(alphas, dtype=np.int64),
         n_terms=np.asarray(ns, dtype=np.int64),
         confidence=confidence,
@@ -322,10 +310,9 @@ def stability(
         )
     taus = ms * tau0
     rate = 1.0 / tau0
-    with _quiet():
-        t_a, adev, _, n_a = allantools.oadev(x, rate=rate, data_type="phase", taus=taus)
-        t_m, mdev, _, n_m = allantools.mdev(x, rate=rate, data_type="phase", taus=taus)
-        t_t, tdev, _, n_t = allantools.tdev(x, rate=rate, data_type="phase", taus=taus)
+    t_a, adev, n_a = _allan.oadev(x, taus * rate, rate)
+    t_m, mdev, n_m = _allan.mdev(x, taus * rate, rate)
+    t_t, tdev, n_t = t_m, t_m * mdev / np.sqrt(3.0), n_m  # NIST SP 1065 eq. (15)
 
     identified: dict[int, int | None] = {}
 
