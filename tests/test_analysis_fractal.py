@@ -221,3 +221,24 @@ def test_box_counting_rejects_bad_input():
         dimension_vs_length(t, t, lengths=[2])
     with pytest.raises(HorolabError, match="k_max"):
         higuchi_dimension(t, k_max=50)
+
+
+def test_compiled_segment_count_equals_the_numpy_one():
+    # the compiled pass does the numpy version's floating-point operations element by
+    # element: the counts are the same integers, on long and awkward records too
+    from horolab.analysis.fractal import _count_segments, _count_segments_numpy, _scale
+
+    rng = np.random.default_rng(4)
+    for trial in range(40):
+        n = int(rng.integers(4, 5000)) if trial < 36 else 2**17 + int(rng.integers(0, 99))
+        t = np.sort(rng.uniform(0, 10, n)) if trial % 2 else np.arange(n, dtype=float)
+        if trial % 3 == 0:
+            t = np.sort(rng.integers(0, n // 2 + 2, n)).astype(float)  # vertical segments
+        y = np.cumsum(rng.standard_normal(n))
+        if trial % 5 == 0:
+            y = np.round(y)  # values on grid lines
+        xs, ys = _scale(t)[0], _scale(y)[0]
+        levels = int(np.floor(np.log2(n - 1))) + 2 + trial % 4
+        assert _count_segments(xs, ys, levels).tolist() == (
+            _count_segments_numpy(xs, ys, levels).tolist()
+        ), trial

@@ -105,3 +105,27 @@ def test_short_or_constant_series_are_rejected():
         hurst_dfa(np.ones(100))
     with pytest.raises(HorolabError, match="scale range"):
         hurst_dfa(np.random.default_rng(0).standard_normal(100), scale_min=50, scale_max=20)
+
+
+@pytest.mark.parametrize(("n", "hurst"), [(100, 0.5), (4096, 0.3), (4096, 0.9), (2**18, 0.7)])
+def test_compiled_fluctuations_equal_the_numpy_ones(n, hurst):
+    # the compiled passes add in another order than numpy's pairwise sums: sums of up to
+    # w = n/4 terms, whose round-off is bounded by w * eps relative; R/S's running sum
+    # of deviations from a window mean (known to eps * |mean|) drifts by w * eps * |mean|
+    # against a range of order sigma, so its bound has the factor 1 + |mean| / sigma
+    from horolab.analysis import hurst as hmod
+
+    rng = np.random.default_rng(n)
+    x = 1.8 + 0.009 * fractional_gaussian_noise(n, hurst, rng)
+    rtol = (n // 4) * np.finfo(np.float64).eps
+    rtol_rs = rtol * (1.0 + abs(x.mean()) / x.std())
+    profile = np.cumsum(x - x.mean())
+    for order in (1, 2):
+        for s in hmod._scales(n, None, None, 10, n // 4, 20):
+            assert hmod._dfa_fluctuation(profile, int(s), order) == pytest.approx(
+                hmod._dfa_fluctuation_numpy(profile, int(s), order), rel=rtol
+            )
+    for w in hmod._scales(n, None, None, 16, n // 4, 20):
+        assert hmod._mean_rescaled_range(x, int(w)) == pytest.approx(
+            hmod._mean_rescaled_range_numpy(x, int(w)), rel=rtol_rs
+        )

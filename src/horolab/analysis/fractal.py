@@ -167,9 +167,29 @@ def _count_segments(xs: np.ndarray, ys: np.ndarray, levels: int) -> np.ndarray:
     """Occupied boxes (polyline cover) at levels 0..levels.
 
     The points' extremes and the boundary values are found once at a fine level and
-    merged pairwise toward coarse levels (O(2**fine) in all); levels finer than that
+    merged pairwise toward coarse levels (O(2**fine) in all, one compiled pass:
+    :func:`horolab.analysis._kernels.count_segments_merged`); levels finer than that
     are counted directly.
     """
+    from ._kernels import count_segments_merged
+
+    out = np.empty(levels + 1, dtype=np.int64)
+    fine = min(levels, int(np.ceil(np.log2(xs.size))) + 3)
+    for k in range(fine + 1, levels + 1):
+        lo, hi = _column_ranges(xs, ys, k)
+        out[k] = int(np.sum(hi - lo + 1))
+    count_segments_merged(
+        np.ascontiguousarray(xs, dtype=np.float64),
+        np.ascontiguousarray(ys, dtype=np.float64),
+        fine,
+        _GRID_TOL,
+        out,
+    )
+    return out
+
+
+def _count_segments_numpy(xs: np.ndarray, ys: np.ndarray, levels: int) -> np.ndarray:
+    """:func:`_count_segments` in numpy alone (the reference the tests compare with)."""
     out = np.empty(levels + 1, dtype=np.int64)
     fine = min(levels, int(np.ceil(np.log2(xs.size))) + 3)
     for k in range(fine + 1, levels + 1):

@@ -87,7 +87,23 @@ def _scales(n: int, lo: int | None, hi: int | None, lo_default: int, hi_default:
     return log_spaced_ints(s_lo, s_hi, count)
 
 
+def _dfa_basis(s: int, order: int) -> np.ndarray:
+    """An orthonormal basis (``s x (order + 1)``) of the polynomials of degree ``order``
+    sampled on a window of ``s`` points."""
+    u = np.linspace(-1.0, 1.0, s)
+    q, _ = np.linalg.qr(np.vander(u, order + 1))
+    return np.ascontiguousarray(q)
+
+
 def _dfa_fluctuation(profile: np.ndarray, s: int, order: int) -> float:
+    """``F(s)`` of the profile (one compiled pass: :func:`._kernels.dfa_fluctuation`)."""
+    from ._kernels import dfa_fluctuation
+
+    return float(dfa_fluctuation(profile, s, _dfa_basis(s, order)))
+
+
+def _dfa_fluctuation_numpy(profile: np.ndarray, s: int, order: int) -> float:
+    """:func:`_dfa_fluctuation` in numpy alone (the reference the tests compare with)."""
     n = profile.size
     nw = n // s
     # windows from the start and from the end, so that no data are wasted
@@ -95,11 +111,32 @@ def _dfa_fluctuation(profile: np.ndarray, s: int, order: int) -> float:
         [profile[: nw * s].reshape(nw, s), profile[n - nw * s :].reshape(nw, s)], axis=0
     )
     segs = segs - segs.mean(axis=1, keepdims=True)
-    u = np.linspace(-1.0, 1.0, s)
-    q, _ = np.linalg.qr(np.vander(u, order + 1))
+    q = _dfa_basis(s, order)
     proj = segs @ q
     resid2 = np.sum(segs * segs, axis=1) - np.sum(proj * proj, axis=1)
     return float(np.sqrt(max(np.mean(resid2) / s, 0.0)))
+
+
+def _mean_rescaled_range(x: np.ndarray, w: int) -> float:
+    """Mean R/S over the windows of ``w`` samples (compiled: :func:`._kernels.rescaled_range`)."""
+    from ._kernels import rescaled_range
+
+    rs = float(rescaled_range(np.ascontiguousarray(x, dtype=np.float64), w))
+    require(np.isfinite(rs), "hurst_rs: the series is constant; no range to fit")
+    return rs
+
+
+def _mean_rescaled_range_numpy(x: np.ndarray, w: int) -> float:
+    """:func:`_mean_rescaled_range` in numpy alone (the reference the tests compare with)."""
+    nw = x.size // w
+    seg = x[: nw * w].reshape(nw, w)
+    dev = seg - seg.mean(axis=1, keepdims=True)
+    z = np.cumsum(dev, axis=1)
+    r = np.maximum(z.max(axis=1), 0.0) - np.minimum(z.min(axis=1), 0.0)
+    sd = dev.std(axis=1)
+    ok = sd > 0
+    require(ok.any(), "hurst_rs: the series is constant; no range to fit")
+    return float(np.mean(r[ok] / sd[ok]))
 
 
 def hurst_dfa(
@@ -205,17 +242,7 @@ def hurst_rs(
         f"correction must be 'none' or 'anis-lloyd'; got {correction!r}",
     )
     scales = _scales(xx.size, scale_min, scale_max, 16, xx.size // 4, n_scales)
-    rs = np.empty(scales.size)
-    for j, w in enumerate(scales):
-        nw = xx.size // w
-        seg = xx[: nw * w].reshape(nw, w)
-        dev = seg - seg.mean(axis=1, keepdims=True)
-        z = np.cumsum(dev, axis=1)
-        r = np.maximum(z.max(axis=1), 0.0) - np.minimum(z.min(axis=1), 0.0)
-        sd = dev.std(axis=1)
-        ok = sd > 0
-        require(ok.any(), "hurst_rs: the series is constant; no range to fit")
-        rs[j] = np.mean(r[ok] / sd[ok])
+    rs = np.array([_mean_rescaled_range(xx, int(w)) for w in scales])
     logw = np.log(scales.astype(np.float64))
     if correction == "none":
         h, se = _slope(logw, np.log(rs))

@@ -38,7 +38,8 @@ def _skew_kurtosis(p: np.ndarray) -> tuple[float, float]:
         return float("nan"), float("nan")
     skew = ((n - 1.0) * n) ** 0.5 / (n - 2.0) * m3 / m2**1.5
     kurt = 1.0 / (n - 2) / (n - 3) * ((n**2 - 1.0) * m4 / m2**2.0 - 3 * (n - 1) ** 2.0)
-    return float(skew), float(kurt)
+    # scipy forms the Pearson kurtosis and then subtracts 3: the same rounding here
+    return float(skew), float((kurt + 3.0) - 3.0)
 
 
 def _normal_sf(z):
@@ -264,7 +265,8 @@ def tail_excess(
     p = period_series("periods_s", periods_s, min_count=MIN_PERIODS)
     mu, sd = float(p.mean()), float(p.std(ddof=1))
     z = np.abs(p - mu) / sd if sd > 0 else np.zeros_like(p)
-    from scipy.special import bdtrc  # P(X > k) of a binomial: scipy.stats.binom.sf
+    # P(X >= k) of a binomial, scipy.stats.binom.sf(k - 1, n, p), is I_p(k, n - k + 1)
+    from scipy.special import betainc
 
     tails = []
     for thr in thresholds_sigma:
@@ -277,7 +279,7 @@ def tail_excess(
                 observed=obs,
                 expected=exp,
                 ratio=obs / exp,
-                p_value=float(bdtrc(obs - 1, p.size, prob)) if obs > 0 else 1.0,
+                p_value=float(betainc(obs, p.size - obs + 1, prob)) if obs > 0 else 1.0,
             )
         )
     if p.size >= 20 and sd > 0:
