@@ -242,3 +242,19 @@ def test_compiled_segment_count_equals_the_numpy_one():
         assert _count_segments(xs, ys, levels).tolist() == (
             _count_segments_numpy(xs, ys, levels).tolist()
         ), trial
+
+
+def test_fitted_levels_alone_give_the_same_dimension():
+    # dimension_vs_length counts only the levels it fits; a level's count does not
+    # depend on the finer levels, so the dimension is the same number
+    from horolab.analysis.fractal import _box_counting
+
+    rng = np.random.default_rng(6)
+    for n in (5, 17, 100, 1025, 3000):
+        t = np.cumsum(rng.uniform(0.5, 1.5, n))
+        y = np.cumsum(rng.standard_normal(n))
+        for k_min in (None, 0, 2):
+            full = box_counting(t, y, k_min=k_min)
+            part = _box_counting(t, y, k_min, None, "segments", fit_only=True)
+            assert part.dimension == full.dimension
+            assert part.n_occupied.tolist() == full.n_occupied[: part.k.size].tolist()

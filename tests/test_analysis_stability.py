@@ -233,3 +233,20 @@ def test_edf_and_confidence_intervals_equal_allantools():
                         r_lo, r_hi = _quiet_call(allantools.confidence_interval, 0.3, ref, ci=conf)
                         assert lo[0] == pytest.approx(r_lo, rel=1e-12)
                         assert hi[0] == pytest.approx(r_hi, rel=1e-12)
+
+
+def test_quadratic_detrend_equals_polyfit():
+    from horolab.analysis.stability import _detrend
+
+    rng = np.random.default_rng(5)
+    for n in (30, 31, 1000, 100_001):
+        t = np.arange(n, dtype=np.float64)
+        for x in (
+            np.cumsum(rng.standard_normal(n)),
+            1e3 + 2.0 * t - 3e-4 * t**2 + rng.standard_normal(n),
+        ):
+            ref = x - np.polyval(np.polyfit(t, x, 2), t)
+            # both are least-squares solutions: they agree to round-off of the fit,
+            # eps times the size of the data (the trend removed), per point
+            scale = np.max(np.abs(x)) * n * np.finfo(np.float64).eps
+            np.testing.assert_allclose(_detrend(x, 2), ref, rtol=0, atol=scale)

@@ -76,15 +76,15 @@ def count_segments_merged(
                 pmax[c] = max(pmax[2 * c], pmax[2 * c + 1])
 
 
-@njit(cache=True, nogil=True)
-def dfa_fluctuation(profile: np.ndarray, s: int, q: np.ndarray) -> float:  # pragma: no cover
+@njit(cache=True, nogil=True, fastmath={"reassoc"})
+def dfa_fluctuation(profile: np.ndarray, s: int, qt: np.ndarray) -> float:  # pragma: no cover
     """DFA's ``F(s)``: the root-mean-square residual of the profile about a polynomial
     fitted in each window of ``s`` samples (windows from the start and from the end);
-    ``q``: an orthonormal basis (``s x (order + 1)``) of the polynomials."""
+    ``qt``: an orthonormal basis of the polynomials, one row per polynomial
+    (``(order + 1) x s``). The sums may be reordered (vectorised): round-off only."""
     n = profile.size
     nw = n // s
-    p = q.shape[1]
-    proj = np.empty(p)
+    p = qt.shape[0]
     d = np.empty(s)
     total = 0.0
     for w in range(2 * nw):
@@ -97,14 +97,12 @@ def dfa_fluctuation(profile: np.ndarray, s: int, q: np.ndarray) -> float:  # pra
         for j in range(s):
             d[j] = profile[start + j] - mean
             ss += d[j] * d[j]
-        for c in range(p):
-            proj[c] = 0.0
-        for j in range(s):
-            for c in range(p):
-                proj[c] += d[j] * q[j, c]
         pp = 0.0
         for c in range(p):
-            pp += proj[c] * proj[c]
+            pr = 0.0
+            for j in range(s):
+                pr += d[j] * qt[c, j]
+            pp += pr * pr
         total += ss - pp
     return np.sqrt(max(total / (2 * nw) / s, 0.0))
 

@@ -333,6 +333,20 @@ def box_counting(
         Counts at every level computed (beyond the fit range too, to show the
         crossover), the fit and its range.
     """
+    return _box_counting(t, y, k_min, k_max, cover)
+
+
+def _box_counting(
+    t: ArrayLike,
+    y: ArrayLike,
+    k_min: int | None,
+    k_max: int | None,
+    cover: Cover,
+    fit_only: bool = False,
+) -> BoxCounting:
+    """:func:`box_counting`; ``fit_only``: with the segment cover and the default
+    ``k_max``, count only the levels fitted (the counts at a level do not depend on
+    the finer ones, so the fit is the same; the crossover levels are left out)."""
     tt = finite_series("t", t, min_count=4)
     yy = finite_series("y", y, min_count=4)
     require(tt.size == yy.size, f"t and y must have equal lengths; got {tt.size} and {yy.size}")
@@ -355,6 +369,8 @@ def box_counting(
         )
     finest = int(np.floor(np.log2(n - 1)))
     levels = min(MAX_LEVEL, max(finest + 2, k_lo + 2, int(k_max or 0)))
+    if fit_only and cover == "segments" and k_max is None:
+        levels = min(levels, max(finest, k_lo + 1))
     counts = (
         _count_segments(xs, ys, levels) if cover == "segments" else _count_points(xs, ys, levels)
     )
@@ -477,8 +493,8 @@ def dimension_vs_length(
             if n_win > keep:
                 starts = starts[np.round(np.linspace(0, n_win - 1, keep)).astype(int)]
         d = [
-            box_counting(
-                tt[s : s + length + 1], yy[s : s + length + 1], k_min=k_min, cover=cover
+            _box_counting(
+                tt[s : s + length + 1], yy[s : s + length + 1], k_min, None, cover, fit_only=True
             ).dimension
             for s in starts
         ]

@@ -99,7 +99,7 @@ def _dfa_fluctuation(profile: np.ndarray, s: int, order: int) -> float:
     """``F(s)`` of the profile (one compiled pass: :func:`._kernels.dfa_fluctuation`)."""
     from ._kernels import dfa_fluctuation
 
-    return float(dfa_fluctuation(profile, s, _dfa_basis(s, order)))
+    return float(dfa_fluctuation(profile, s, np.ascontiguousarray(_dfa_basis(s, order).T)))
 
 
 def _dfa_fluctuation_numpy(profile: np.ndarray, s: int, order: int) -> float:

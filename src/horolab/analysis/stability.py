@@ -62,8 +62,21 @@ def _lag1_acf(x: np.ndarray) -> float:
 
 
 def _detrend(x: np.ndarray, deg: int) -> np.ndarray:
-    t = np.arange(x.size, dtype=np.float64)
-    return x - np.polyval(np.polyfit(t, x, deg), t)
+    """``x`` less its least-squares polynomial of degree ``deg`` in the sample index."""
+    if deg != 2:
+        t = np.arange(x.size, dtype=np.float64)
+        return x - np.polyval(np.polyfit(t, x, deg), t)
+    # the quadratic on the discrete orthogonal polynomials of the grid (1, u, u^2 - c
+    # with u centred): three dot products instead of a Vandermonde solve; the same
+    # least-squares fit, as well conditioned
+    n = x.size
+    u = np.arange(n, dtype=np.float64) - (n - 1) / 2.0
+    p2 = u * u
+    p2 -= p2.mean()
+    out = x - x.mean()
+    out -= (np.dot(out, u) / np.dot(u, u)) * u
+    out -= (np.dot(out, p2) / np.dot(p2, p2)) * p2
+    return out
 
 
 @dataclass(frozen=True, eq=False)
