@@ -1,7 +1,8 @@
 """Timekeeping statistics: analyze_periods on 10^4..10^6 periods, and its parts at 10^6.
 
-Nothing here is JIT-compiled; the first call (imports, scipy and allantools warm-up) is
-timed apart from the steady state (median of 3 runs). The baseline is one plain numpy
+The box count of segments, DFA and R/S run numba kernels (cached beside the source
+after their first compile); the first call (imports, numba's start and kernel loading)
+is timed apart from the steady state (median of 3 runs). The baseline is one plain numpy
 pass over the same series (mean, std, cumsum), measured in the same run.
 """
 

@@ -76,32 +76,43 @@ def count_segments_merged(
                 pmax[c] = max(pmax[2 * c], pmax[2 * c + 1])
 
 
-@njit(cache=True, nogil=True, fastmath={"reassoc"})
+@njit(cache=True, nogil=True)
+def _dot4(a: np.ndarray, b: np.ndarray, lo: int, n: int) -> float:  # pragma: no cover
+    """``sum(a[lo:lo+n] * b[:n])`` in four interleaved partial sums (a fixed order, so
+    the same result on every run, and four times the speed of one running sum)."""
+    s0 = s1 = s2 = s3 = 0.0
+    m = n - n % 4
+    for j in range(0, m, 4):
+        s0 += a[lo + j] * b[j]
+        s1 += a[lo + j + 1] * b[j + 1]
+        s2 += a[lo + j + 2] * b[j + 2]
+        s3 += a[lo + j + 3] * b[j + 3]
+    for j in range(m, n):
+        s0 += a[lo + j] * b[j]
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, nogil=True)
 def dfa_fluctuation(profile: np.ndarray, s: int, qt: np.ndarray) -> float:  # pragma: no cover
     """DFA's ``F(s)``: the root-mean-square residual of the profile about a polynomial
     fitted in each window of ``s`` samples (windows from the start and from the end);
     ``qt``: an orthonormal basis of the polynomials, one row per polynomial
-    (``(order + 1) x s``). The sums may be reordered (vectorised): round-off only."""
+    (``(order + 1) x s``)."""
     n = profile.size
     nw = n // s
     p = qt.shape[0]
     d = np.empty(s)
+    ones = np.ones(s)
     total = 0.0
     for w in range(2 * nw):
         start = w * s if w < nw else n - nw * s + (w - nw) * s
-        acc = 0.0
-        for j in range(s):
-            acc += profile[start + j]
-        mean = acc / s
-        ss = 0.0
+        mean = _dot4(profile, ones, start, s) / s
         for j in range(s):
             d[j] = profile[start + j] - mean
-            ss += d[j] * d[j]
+        ss = _dot4(d, d, 0, s)
         pp = 0.0
         for c in range(p):
-            pr = 0.0
-            for j in range(s):
-                pr += d[j] * qt[c, j]
+            pr = _dot4(d, qt[c], 0, s)
             pp += pr * pr
         total += ss - pp
     return np.sqrt(max(total / (2 * nw) / s, 0.0))
