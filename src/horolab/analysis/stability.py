@@ -22,7 +22,10 @@ Allan and time deviations. Confidence intervals use the noise type identified at
 tau by the lag-1 autocorrelation method (Riley 2004) and Greenhall's equivalent degrees
 of freedom (allantools ``edf_greenhall``), chi-squared at the requested confidence.
 The estimators are allantools' (same formulas, same conventions), computed in
-:mod:`horolab.analysis._allan` with numpy and scipy.special.
+:mod:`horolab.analysis._allan` with numpy and scipy.special: importing allantools loads
+scipy.stats, 1.8 s of a 10⁶-period ``horolab analyze`` that should take 3. allantools
+stays the oracle: the tests compare the two on the same data over many lengths,
+factors and noise types.
 """
 
 from __future__ import annotations

@@ -21,15 +21,14 @@ def overlapping_adev(periods_s: np.ndarray, factors: tuple[int, ...]) -> list[fl
     """Overlapping Allan deviations of the clock's rate at τ = m periods (dimensionless).
 
     The phase is the accumulated time error x_k = Σ (T_j − T̄), one sample per period,
-    τ0 = T̄ (allantools' ``oadev``).
+    τ0 = T̄ (allantools' ``oadev``, as :mod:`horolab.analysis` computes it).
     """
-    import allantools
+    from ..analysis._allan import oadev
 
     p = np.asarray(periods_s, dtype=float)
     t0 = float(p.mean())
     x = np.concatenate([[0.0], np.cumsum(p - t0)])
-    taus = np.asarray(factors, dtype=float) * t0
-    got, dev, _, _ = allantools.oadev(x, rate=1.0 / t0, data_type="phase", taus=taus)
+    got, dev, _ = oadev(x, np.asarray(factors, dtype=float), 1.0 / t0)
     by_m = {int(round(t / t0)): float(v) for t, v in zip(got, dev, strict=True)}
     return [by_m.get(m, float("nan")) for m in factors]
 
