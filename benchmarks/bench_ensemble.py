@@ -257,6 +257,135 @@ def invariant_section() -> dict:
     }
 
 
+def _batch_stats(periods: np.ndarray, batches: int = 10) -> tuple[float, float, float, float]:
+    """σ_T, its standard error, the mean period and its standard error, the errors from
+    the spread over ``batches`` consecutive batches (the periods are correlated)."""
+    p = np.asarray(periods, dtype=float)
+    parts = np.array_split(p, batches)
+    sd_b = np.array([x.std(ddof=1) for x in parts])
+    mean_b = np.array([x.mean() for x in parts])
+    root = math.sqrt(batches)
+    return p.std(ddof=1), sd_b.std(ddof=1) / root, p.mean(), mean_b.std(ddof=1) / root
+
+
+def _theory_errors(clock: Clock, n: int) -> tuple[float, float] | None:
+    """Standard errors of one run's σ_T and mean period over ``n`` periods, from the
+    linear-noise model's autocovariance γ (:mod:`horolab.fit.lna`), or None where it
+    has no steady swing or does not hold. With the amplitude remembered for Q/2π periods, batches of a
+    2,000-period run are not independent, and their spread understates both errors.
+
+    var(s²) ≈ (2/n) Σ_h (1 − |h|/n) γ(h)², so SE(s) ≈ √var(s²) / (2 s); the mean's
+    is √(S(0)/n).
+    """
+    from horolab.errors import HorolabError
+    from horolab.fit.lna import linear_period_model, validity
+
+    try:
+        model = linear_period_model(clock)
+    except HorolabError:
+        return None
+    if validity(model, clock.escapement.threshold_amplitude_rad()):
+        return None  # near its threshold the swing may stop: the model does not hold
+    g = model.autocovariance_exact(n)
+    h = np.arange(1, n)
+    var_s2 = 2.0 * (g[0] ** 2 + 2.0 * np.sum(g[1:] ** 2 * (1.0 - h / n))) / n
+    return math.sqrt(var_s2) / (2.0 * math.sqrt(g[0])), model.mean_period_se_s(n)
+
+
+def fig5_grid_section() -> dict:
+    """The paper's Fig. 5 grid (2 Q × 40 torques × 2,000 periods) in both schemes."""
+    from horolab.config import apply_set, clock_from_config, load_preset
+
+    periods, dt_events, sigma, dt_paper = 2000, 5e-3, 1e-3, 2e-5
+    torques = np.geomspace(0.004, 1.0, 40) * 1e-2
+    seeds = list(range(80))
+
+    def grid(scheme: str) -> list[Clock]:
+        base = load_preset("fig5")
+        if scheme == "rk4-events":
+            base = apply_set(base, "integration.scheme=rk4-events")
+            base = apply_set(base, f"integration.dt_s={dt_events!r}")
+            base["noise"] = {"kind": "white", "intensity_N2m2s": sigma**2 * dt_paper}
+        return [
+            clock_from_config(
+                apply_set(
+                    apply_set(base, f"pendulum.quality_factor={q!r}"),
+                    f"escapement.torque_Nm={float(t)!r}",
+                )
+            )
+            for q in (1000.0, 4000.0)
+            for t in torques
+        ]
+
+    out = {}
+    for scheme in ("verlet", "rk4-events"):
+        clocks = grid(scheme)
+        simulate_ensemble(clocks[:2], periods=2, seeds=[0, 1], progress=False)  # JIT apart
+        t0 = time.perf_counter()
+        c0 = time.process_time()
+        runs = simulate_ensemble(clocks, periods=periods, seeds=seeds, progress=False)
+        out[scheme] = (time.perf_counter() - t0, time.process_time() - c0, runs)
+    z_sd, z_mean, skipped, by_theory = [], [], 0, 0
+    for clock, a, b in zip(grid("verlet"), out["verlet"][2], out["rk4-events"][2], strict=True):
+        pa, pb = np.asarray(a.periods["period_s"]), np.asarray(b.periods["period_s"])
+        if pa.size < periods // 2 or pb.size < periods // 2:
+            skipped += 1  # region 1: the clock stops (in both schemes, or it is counted)
+            continue
+        sa, sea, ma, sema = _batch_stats(pa)
+        sb, seb, mb, semb = _batch_stats(pb)
+        se = _theory_errors(clock, pa.size)
+        if se is not None:  # one run's errors, the same law for both schemes
+            by_theory += 1
+            sea = seb = se[0]
+            sema = semb = se[1]
+        z_sd.append((sb - sa) / math.hypot(sea, seb))
+        z_mean.append((mb - ma) / math.hypot(sema, semb))
+    z_sd, z_mean = np.array(z_sd), np.array(z_mean)
+    wall_v, cpu_v = out["verlet"][:2]
+    rows = [
+        {
+            "scheme": "fixed Verlet, 20 µs, σ = 0.1 Ncm per step (baseline)",
+            "wall s": wall_v,
+            "CPU s": cpu_v,
+            "speed-up (wall)": 1.0,
+        },
+        {
+            "scheme": f"RK4 + events, {dt_events * 1e3:g} ms, q = σ²·20 µs (target < 5 s)",
+            "wall s": out["rk4-events"][0],
+            "CPU s": out["rk4-events"][1],
+            "speed-up (wall)": wall_v / out["rk4-events"][0],
+        },
+    ]
+    match = [
+        {
+            "statistic": name,
+            "points compared": z.size,
+            "share |z| < 2": float(np.mean(np.abs(z) < 2)),
+            "mean z": float(z.mean()),
+            "sd of z": float(z.std(ddof=1)),
+            "max |z|": float(np.abs(z).max()),
+        }
+        for name, z in (("σ_T", z_sd), ("mean period", z_mean))
+    ]
+    return {
+        "title": "Fig. 5 grid (2 Q × 40 torques × 2,000 periods): Δt-invariant vs fixed scheme",
+        "rows": rows,
+        "notes": (
+            "Both schemes run the 80 clocks of the paper's Fig. 5 grid (fig5 preset, torques "
+            "0.004-1 Ncm, Q = 1000 and 4000, 20 transient periods) as one ensemble on all "
+            "cores, compilation apart. Below, per point, z = (events - fixed) / the combined "
+            "standard error of the two runs: for the points with a steady swing "
+            f"({by_theory} of 80), each run's errors from the linear-noise model's "
+            "autocovariance (an independent law: the amplitude is remembered for Q/2π "
+            "periods, so the spread of batches understates them); elsewhere (the clock "
+            "barely kept going, region 1) from 10 batches of 200 periods. Points where a "
+            f"clock stops are left out ({skipped} of 80). If the schemes agree, z has mean "
+            "0, sd 1 and |z| < 2 in about 95 % of points."
+        ),
+        "extra": match,
+    }
+
+
 def peers_section() -> dict:
     from scipy.integrate import solve_ivp
 
@@ -425,4 +554,12 @@ def peers_section() -> dict:
 
 
 def run() -> list[dict]:
-    return [ensemble_section(), invariant_section(), peers_section()]
+    grid = fig5_grid_section()
+    match = grid.pop("extra")
+    return [
+        ensemble_section(),
+        invariant_section(),
+        grid,
+        {"title": "Fig. 5 grid: per-point agreement of the two schemes", "rows": match},
+        peers_section(),
+    ]
