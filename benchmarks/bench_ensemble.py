@@ -195,6 +195,70 @@ def ensemble_section() -> dict:
     }
 
 
+#: The AVX2 build on any x86-64 host: Haswell's instruction set, AVX-512 switched off.
+AVX2_FEATURES = (
+    "+64bit,+avx,+avx2,+bmi,+bmi2,+cmov,+cx16,+f16c,+fma,+fxsr,+lzcnt,+mmx,+movbe,"
+    "+popcnt,+sse,+sse2,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave,"
+    "-avx512f,-avx512dq,-avx512cd,-avx512bw,-avx512vl"
+)
+_ISA_SCRIPT = """
+import sys, time, numba
+sys.path.insert(0, {here!r})
+import bench_ensemble as B
+numba.set_num_threads(1)
+clock = B.fig5(start="steady")
+t0 = time.perf_counter()
+B._kernel_only(clock, 64, 1000, repeats=1)
+jit = time.perf_counter() - t0
+ns = B._kernel_only(clock, 64, 1_000_000) / (64 * 1_000_000) * 1e9
+print(jit, ns)
+"""
+
+
+def isa_section() -> dict:
+    """The lane kernel compiled for the host and for AVX2 alone, one thread each."""
+    import subprocess
+    import sys
+
+    from llvmlite import binding
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    host = binding.get_host_cpu_name()
+    avx512 = bool(binding.get_host_cpu_features().get("avx512f", False))
+    builds = [
+        (f"host build (LLVM CPU {host}, {'AVX-512' if avx512 else 'AVX2'})", {}),
+        (
+            "AVX2 build (NUMBA_CPU_NAME=haswell, AVX-512 off)",
+            {"NUMBA_CPU_NAME": "haswell", "NUMBA_CPU_FEATURES": AVX2_FEATURES},
+        ),
+    ]
+    rows = []
+    for label, env in builds:
+        out = subprocess.run(
+            [sys.executable, "-c", _ISA_SCRIPT.format(here=here)],
+            env=dict(os.environ, **env),
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.split()
+        jit, ns = float(out[-2]), float(out[-1])
+        rows.append(
+            {
+                "build": label,
+                "ns per clock-step, one thread (64 clocks)": ns,
+                "JIT or cache load (s)": jit,
+            }
+        )
+    return {
+        "title": "Instruction sets: the lane kernel built for the host and for AVX2",
+        "rows": rows,
+        "notes": "Fixed 20 µs scheme, fig5 clock, white noise, 64 clocks, one thread, each "
+        "build in its own process (numba caches each CPU's code apart). On an AVX-512 host "
+        "the second row is the AVX2 figure; on an AVX2 host it is the generic Haswell "
+        "tuning against the host's own. Target: ≤ 3 ns per clock-step per core.",
+    }
+
+
 def invariant_section() -> dict:
     sigma, dt_paper = 1e-3, 2e-5
     q = sigma**2 * dt_paper
@@ -271,8 +335,9 @@ def _batch_stats(periods: np.ndarray, batches: int = 10) -> tuple[float, float, 
 def _theory_errors(clock: Clock, n: int) -> tuple[float, float] | None:
     """Standard errors of one run's σ_T and mean period over ``n`` periods, from the
     linear-noise model's autocovariance γ (:mod:`horolab.fit.lna`), or None where it
-    has no steady swing or does not hold. With the amplitude remembered for Q/2π periods, batches of a
-    2,000-period run are not independent, and their spread understates both errors.
+    has no steady swing or does not hold. With the amplitude remembered for Q/2π
+    periods, batches of a 2,000-period run are not independent, and their spread
+    understates both errors.
 
     var(s²) ≈ (2/n) Σ_h (1 − |h|/n) γ(h)², so SE(s) ≈ √var(s²) / (2 s); the mean's
     is √(S(0)/n).
@@ -558,6 +623,7 @@ def run() -> list[dict]:
     match = grid.pop("extra")
     return [
         ensemble_section(),
+        isa_section(),
         invariant_section(),
         grid,
         {"title": "Fig. 5 grid: per-point agreement of the two schemes", "rows": match},
