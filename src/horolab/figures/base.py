@@ -68,6 +68,8 @@ class Context:
     replicate: int = 0
     simulations_run: int = 0
     simulations_cached: int = 0
+    #: every (scheme, Δt) the figures' clocks were integrated with (cached runs too)
+    schemes: set[tuple[str, float]] = field(default_factory=set)
     _measured: Any = field(default=None, repr=False)
     _twin: Any = field(default=None, repr=False)
 
@@ -111,6 +113,7 @@ class Context:
     def run(self, clocks: list[Clock], periods: int, replicate: int = 0) -> list[Run]:
         """Simulate ``clocks`` (ensembles of those not cached yet); results in order."""
         configs = [clock_to_config(c) for c in clocks]
+        self.schemes.update((c.integration.scheme, c.integration.dt_s) for c in clocks)
         seeds = [self.seed_for(cfg, replicate) for cfg in configs]
         keys = [self._key(cfg, periods, ss) for cfg, ss in zip(configs, seeds, strict=True)]
         out: list[Run | None] = [self._load(k) for k in keys]

@@ -63,6 +63,13 @@ def compute_seeds(module, ctx: Context) -> list[FigureOutput]:
     return outputs
 
 
+def scheme_names(schemes: set[tuple[str, float]]) -> list[str]:
+    """How a figure's clocks were integrated, e.g. ``["verlet, Δt = 20 µs"]``; empty for
+    a figure that runs no clock (the gas, the recording's own analysis)."""
+    names = {"verlet": "fixed-step Verlet", "rk4-events": "RK4 with events (Δt-invariant)"}
+    return [f"{names.get(s, s)}, Δt = {dt * 1e6:g} µs" for s, dt in sorted(schemes)]
+
+
 def reproduce(names: list[str], ctx: Context, force: bool = False, log=print) -> dict[str, Any]:
     """Make the figures ``names`` (``["all"]`` for every one) into ``ctx.out_dir``."""
     have = available()
@@ -79,6 +86,7 @@ def reproduce(names: list[str], ctx: Context, force: bool = False, log=print) ->
         module = figure_module(name)
         t0 = time.perf_counter()
         run0, cached0 = ctx.simulations_run, ctx.simulations_cached
+        ctx.schemes.clear()
         outputs = compute_seeds(module, ctx)
         output = outputs[0]
         seconds = time.perf_counter() - t0
@@ -93,6 +101,7 @@ def reproduce(names: list[str], ctx: Context, force: bool = False, log=print) ->
             "seconds": round(seconds, 2),
             "simulations_run": ctx.simulations_run - run0,
             "simulations_cached": ctx.simulations_cached - cached0,
+            "integration": scheme_names(ctx.schemes),
         }
         if len(outputs) > 1:
             meta["numbers_by_seed"] = [o.numbers for o in outputs]
