@@ -3,10 +3,13 @@
 1. Speed: a 2,000-period fit of the paper's Fig. 5 clock with two free parameters
    (noise strength and Q) and 16 twins, the first call's JIT (or cache load) of the
    twins' kernel timed apart. Target: under 2 minutes.
-2. Coverage: clocks simulated in full by the engine with known parameters (white and
-   Maxwell–Boltzmann noise, Q = 1000 and 4000), only their periods kept, each fitted
-   back; how often each 90 % interval holds the truth (± its binomial standard error),
-   and the goodness-of-fit p-values against the uniform law (KS).
+2. Calibration and coverage: clocks simulated in full by the engine with known
+   parameters (white and Maxwell–Boltzmann noise, Q = 1000 and 4000), only their
+   periods kept, each fitted back. On one set of seeds, the widening of the posterior's
+   5–95 % interval that makes it hold the truth in 90 % of fits (the library's
+   ``INTERVAL_WIDENING`` is set from it); on another, how often the posterior's and the
+   widened interval hold the truth (± binomial standard errors), and the
+   goodness-of-fit p-values against the uniform law (KS).
 3. Model choice: the Q = 4000 clocks of each noise fitted with both noise models; how
    often the larger maximum likelihood picks the noise that made the data.
 4. The twin's statistics against the measured ones, in units of the twins' spread.
@@ -22,13 +25,15 @@ from scipy import stats
 
 from horolab.config import apply_set, clock_from_config, load_preset
 from horolab.fit import fit, linear_period_model
+from horolab.fit.api import CI_LEVEL, INTERVAL_WIDENING
 from horolab.fit.statistics import adev_factors
 from horolab.fit.twin import run_twins, twin_configs
 from horolab.simulate import simulate_ensemble
 
-CLOCKS = 40  # per case
+CLOCKS = 40  # per case, for the goodness of fit and the model choice
+CALIBRATION_CLOCKS = 100  # per case: the widening of the intervals is measured on these
+COVERAGE_CLOCKS = 60  # per case, other seeds: the coverage of the widened intervals
 PERIODS = 1500
-STEPS = 300
 
 
 def _config(noise: str, q: float) -> dict:
@@ -87,46 +92,101 @@ def _speed() -> tuple[list[dict], dict]:
     return rows, r.to_dict()
 
 
-def _coverage() -> tuple[list[dict], list[dict], dict]:
-    rows, pvals, data = [], [], {}
-    for case, (noise, q) in enumerate(
-        [
-            ("white", 4000.0),
-            ("white", 1000.0),
-            ("maxwell-boltzmann", 4000.0),
-            ("maxwell-boltzmann", 1000.0),
-        ]
-    ):
+CASES = [
+    ("white", 4000.0),
+    ("white", 1000.0),
+    ("maxwell-boltzmann", 4000.0),
+    ("maxwell-boltzmann", 1000.0),
+]
+
+
+def _fit_one(item: tuple) -> tuple[dict[str, float], float | None]:
+    """One fit of a simulated clock (a worker process's task): for each parameter, where
+    the truth lies against the posterior (:func:`_reach`), and the goodness-of-fit
+    p-value (for the first :data:`CLOCKS` of a case only)."""
+    cfg, p, seed, with_gof, truth = item
+    r = fit(p, cfg, seed=seed, simulate_twin=False, gof_replicas=199 if with_gof else 0)
+    return {k: _reach(r.parameters[k], v) for k, v in truth.items()}, r.goodness_of_fit["p_value"]
+
+
+def _reach(par: dict, truth: float) -> dict[str, float]:
+    """The widening that just reaches the truth: t = (u − m) / (q95 − m) above the
+    median m, (m − u) / (m − q05) below, on the prior's (log) scale; an interval widened
+    by k holds the truth when t ≤ k. With the posterior's log-width, for the widths."""
+    u, m = math.log(truth), math.log(par["estimate"])
+    lo, hi = math.log(par["posterior_q05"]), math.log(par["posterior_q95"])
+    return {"t": (u - m) / (hi - m) if u > m else (m - u) / (m - lo), "lo": m - lo, "hi": hi - m}
+
+
+def _fits(seed_base: int, clocks: int, gof: bool) -> dict[tuple[str, float], dict]:
+    """Each case's clocks (seeds ``seed_base + case``), simulated and fitted back."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    out = {}
+    for case, (noise, q) in enumerate(CASES):
         cfg = _config(noise, q)
         truth = _truth(cfg)
-        series = _measure(cfg, CLOCKS, 7000 + case)
-        data[(noise, q)] = series
-        hits = dict.fromkeys(truth, 0)
-        constrained = dict.fromkeys(truth, 0)
-        widths = {k: [] for k in truth}
+        series = _measure(cfg, clocks, seed_base + case)
         t0 = time.perf_counter()
-        for i, p in enumerate(series):
-            r = fit(p, cfg, seed=i, steps=STEPS, simulate_twin=False)
-            pvals.append(r.goodness_of_fit["p_value"])
-            for key, value in truth.items():
-                par = r.parameters[key]
-                hits[key] += par["ci_low"] <= value <= par["ci_high"]
-                constrained[key] += par["constrained"]
-                widths[key].append(par["ci_high"] / par["ci_low"])
-        per_fit = (time.perf_counter() - t0) / CLOCKS
-        for key in truth:
-            c = hits[key] / CLOCKS
+        tasks = [(cfg, p, i, gof and i < CLOCKS, truth) for i, p in enumerate(series)]
+        with ProcessPoolExecutor(2) as pool:
+            results = list(pool.map(_fit_one, tasks))
+        out[(noise, q)] = {
+            "series": series,
+            "reach": [r for r, _ in results],
+            "pvalues": [pv for _, pv in results if pv is not None],
+            "s_per_fit": (time.perf_counter() - t0) / clocks,
+        }
+    return out
+
+
+def _widening(calibration: dict) -> float:
+    """The factor whose widened intervals hold the truth in 90 % of the calibration
+    fits (all cases and parameters pooled), rounded up to 0.01."""
+    t = [r[k]["t"] for case in calibration.values() for r in case["reach"] for k in r]
+    return math.ceil(100.0 * float(np.quantile(t, CI_LEVEL))) / 100.0
+
+
+def _coverage(validation: dict, k: float) -> tuple[list[dict], list[dict]]:
+    rows, pooled, pvals = [], {}, []
+    for (noise, q), case in validation.items():
+        pvals += case["pvalues"]
+        n = len(case["reach"])
+        for key in case["reach"][0]:
+            reach = [r[key] for r in case["reach"]]
+            hits = {w: [r["t"] <= w for r in reach] for w in (1.0, k)}
+            kind = "pendulum.quality_factor" if key.startswith("pendulum") else "noise strength"
+            for w, h in hits.items():
+                pooled.setdefault((kind, w), []).extend(h)
+            se = math.sqrt(0.09 / n)
             rows.append(
                 {
                     "noise": noise,
                     "Q": q,
                     "parameter": key,
-                    "coverage of 90 % interval": f"{c:.2f} ± {math.sqrt(0.09 / CLOCKS):.2f}",
-                    "constrained": f"{constrained[key]}/{CLOCKS}",
-                    "median interval (high/low)": float(np.median(widths[key])),
-                    "s per fit": per_fit,
+                    "coverage, posterior 5-95 %": f"{np.mean(hits[1.0]):.3f} ± {se:.3f}",
+                    f"coverage, widened {k:g}x (the fit's interval)": f"{np.mean(hits[k]):.3f} "
+                    f"± {se:.3f}",
+                    "median interval (high/low)": float(
+                        np.median([math.exp(k * (r["lo"] + r["hi"])) for r in reach])
+                    ),
+                    "s per fit (2 processes)": case["s_per_fit"],
                 }
             )
+    for kind in ("noise strength", "pendulum.quality_factor"):
+        h1, hk = pooled[(kind, 1.0)], pooled[(kind, k)]
+        se = math.sqrt(0.09 / len(hk))
+        rows.append(
+            {
+                "noise": "all four",
+                "Q": "",
+                "parameter": kind,
+                "coverage, posterior 5-95 %": f"{np.mean(h1):.3f} ± {se:.3f}",
+                f"coverage, widened {k:g}x (the fit's interval)": f"{np.mean(hk):.3f} ± {se:.3f}",
+                "median interval (high/low)": "",
+                "s per fit (2 processes)": "",
+            }
+        )
     ks = stats.kstest(pvals, "uniform")
     gof = [
         {
@@ -136,7 +196,7 @@ def _coverage() -> tuple[list[dict], list[dict], dict]:
             "share p < 0.1": float(np.mean(np.array(pvals) < 0.1)),
         }
     ]
-    return rows, gof, data
+    return rows, gof
 
 
 def _model_choice(data: dict) -> list[dict]:
@@ -165,8 +225,24 @@ def _model_choice(data: dict) -> list[dict]:
 
 def run() -> list[dict]:
     speed_rows, speed_fit = _speed()
-    cov_rows, gof_rows, data = _coverage()
-    choice_rows = _model_choice(data)
+    calibration = _fits(7000, CALIBRATION_CLOCKS, gof=False)
+    k = _widening(calibration)
+    validation = _fits(9000, COVERAGE_CLOCKS, gof=True)
+    cov_rows, gof_rows = _coverage(validation, k)
+    cal_rows = [
+        {
+            "set": "calibration (seeds 7000 + case)",
+            "clocks": CALIBRATION_CLOCKS * len(CASES),
+            "widening for 90 % (pooled, rounded up to 0.01)": k,
+            "the library's INTERVAL_WIDENING when this ran": INTERVAL_WIDENING,
+            "coverage at 1x": float(
+                np.mean(
+                    [r[p]["t"] <= 1.0 for c in calibration.values() for r in c["reach"] for p in r]
+                )
+            ),
+        }
+    ]
+    choice_rows = _model_choice({key: c["series"][:CLOCKS] for key, c in validation.items()})
     twin_rows = []
     for row in speed_fit["statistics"]:
         z = (row["measured"] - row["twin"]) / row["twin_sd"] if row["twin_sd"] else float("nan")
@@ -188,12 +264,23 @@ def run() -> list[dict]:
             f"Factors of the Allan deviation: {adev_factors(2000)} periods.",
         },
         {
-            "title": "fit: coverage of the 90 % intervals on clocks simulated in full",
+            "title": "fit: calibration of the intervals on clocks simulated in full",
+            "rows": cal_rows,
+            "notes": f"{CALIBRATION_CLOCKS} clocks per case (the four cases below), "
+            f"{PERIODS} periods each, simulated by the engine (fixed 20 µs scheme) in their "
+            "stochastic steady state and fitted back (default sampler: 600 emcee steps, 16 "
+            "walkers). For each fit and parameter, t = how far the posterior's 5-95 % "
+            "interval must be widened about its median (on the log scale) to reach the "
+            "truth; the widening is the 90 % quantile of t. The library's constant should "
+            "equal it (set from this measurement).",
+        },
+        {
+            "title": "fit: coverage of the 90 % intervals on other simulated clocks",
             "rows": cov_rows,
-            "notes": f"{CLOCKS} clocks per case, {PERIODS} periods each, simulated by the engine "
-            "(fixed 20 µs scheme) and fitted by the linear-noise likelihood "
-            f"({STEPS} emcee steps, 16 walkers). The ± is the binomial standard error "
-            "of a 90 % coverage.",
+            "notes": f"{COVERAGE_CLOCKS} clocks per case, other seeds (9000 + case) than the "
+            "calibration's, same simulation and fit. The ± is the binomial standard error "
+            "of a 90 % coverage; the noise strength's and Q's hits are strongly correlated "
+            "(the posterior is a ridge), so the two pooled rows are not independent.",
         },
         {"title": "fit: goodness-of-fit p-values on clocks the model generated", "rows": gof_rows},
         {

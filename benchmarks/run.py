@@ -72,6 +72,7 @@ def load(name: str):
     spec = importlib.util.spec_from_file_location(f"bench_{name}", path)
     mod = importlib.util.module_from_spec(spec)
     sys.path.insert(0, str(HERE))
+    sys.modules[spec.name] = mod  # worker processes find its functions by reference
     spec.loader.exec_module(mod)
     return mod
 

@@ -41,6 +41,26 @@ def test_intervals_cover_the_truth_on_the_models_own_law():
     assert min(covered.values()) >= 8, covered
 
 
+def test_the_interval_is_the_posteriors_widened_about_its_median(monkeypatch):
+    """The reported interval is the posterior's 5–95 % interval widened by the
+    calibration factor about the median on the prior's scale, each side by its own
+    length, and clipped to the prior; a fit's intervals are exactly that."""
+    from horolab.fit import api
+
+    monkeypatch.setattr(api, "INTERVAL_WIDENING", 1.5)
+    assert api.widened_interval(0.0, -1.0, 2.0, (-10.0, 10.0)) == (-1.5, 3.0)
+    assert api.widened_interval(0.0, -1.0, 2.0, (-1.2, 2.5)) == (-1.2, 2.5)
+    cfg = _config()
+    periods = linear_period_model(clock_from_config(cfg)).simulate(600, np.random.default_rng(3))
+    r = fit(periods, cfg, seed=2, steps=60, walkers=8, simulate_twin=False, gof_replicas=0)
+    for key in TRUTH:
+        p = r.parameters[key]
+        m, lo, hi = (math.log(p[k]) for k in ("estimate", "posterior_q05", "posterior_q95"))
+        assert math.log(p["ci_low"]) == pytest.approx(m - 1.5 * (m - lo), abs=1e-12)
+        assert math.log(p["ci_high"]) == pytest.approx(m + 1.5 * (hi - m), abs=1e-12)
+        assert "1.5x" in r.method["interval"]
+
+
 def test_an_unidentifiable_parameter_says_so():
     """A chronometer (no escapement error) with a small swing at low Q: the amplitude's
     memory (≈ Q/2π periods) feeds too little into the period through the circular

@@ -10,8 +10,9 @@ The method, in three steps:
 2. **Posterior.** A uniform prior on each parameter's scale (log for positive scale
    parameters), the maximum found by a coarse grid and Nelder–Mead, then sampled with
    ``emcee``; each parameter's estimate is the posterior median and its interval the
-   5–95 % quantiles. An interval that reaches the prior's edge is flagged as not
-   constrained by the data.
+   5–95 % quantiles widened by :data:`INTERVAL_WIDENING`, the factor that makes it hold
+   the truth in 90 % of clocks simulated in full. An interval that reaches the prior's
+   edge is flagged as not constrained by the data.
 3. **Check.** The twin (the configuration at the estimates) is simulated in full by
    the engine, in its stochastic steady state, for as many periods as were measured:
    each summary statistic, measured against the twins' mean and spread. The
@@ -47,8 +48,17 @@ from .twin import engine_period_s, simulate_twins, twin_configs
 
 #: Fewer periods than this cannot separate the amplitude's relaxation from white noise.
 MIN_PERIODS = 100
-#: The posterior interval reported (5–95 %).
+#: The interval's nominal coverage, and the posterior quantiles it starts from (5–95 %).
 CI_LEVEL = 0.90
+#: The calibration of the interval. On 400 clocks simulated in full by the engine (white
+#: and Maxwell–Boltzmann noise, Q = 1000 and 4000, 1,500 periods each) the posterior's
+#: 5–95 % interval held the truth in only 82 % of fits: the linear-noise likelihood is
+#: an approximation, and the estimates spread more than its posterior does. Widened
+#: about the median, on the prior's scale, by this factor (the 90 % quantile of the
+#: widening each fit needed), it holds the truth in 90 %: on 240 other clocks, 0.900 and
+#: 0.892 ± 0.019 for the noise strength and Q, against 0.81 and 0.80 unwidened
+#: (BENCHMARKS.md, "fit"). Outside those four cases the factor is an extrapolation.
+INTERVAL_WIDENING = 1.21
 #: An interval end within this fraction of the prior's width from its edge is not bounded
 #: by the data there (a flat posterior's 5–95 % interval ends 5 % from each edge).
 EDGE_FRACTION = 0.10
@@ -72,7 +82,9 @@ class FitResult:
     Attributes
     ----------
     parameters : for each free key (and the calibrated length) a dict with
-        ``estimate``, ``ci_low``, ``ci_high``, ``constrained``, ``prior_low``,
+        ``estimate`` (the posterior median), ``ci_low``, ``ci_high`` (the calibrated
+        90 % interval, :func:`widened_interval`), ``posterior_q05``, ``posterior_q95``
+        (the posterior's own 5–95 % quantiles), ``constrained``, ``prior_low``,
         ``prior_high``, ``scale`` and ``note``.
     statistics : ``[{"name", "measured", "twin", "twin_sd"}]``, measured summaries
         against the twins' mean and standard deviation.
@@ -254,6 +266,16 @@ def _sample(
         "effective_samples": float(chain.shape[0] / max(float(np.max(tau)), 1.0)),
     }
     return chain, info
+
+
+def widened_interval(
+    median: float, low: float, high: float, bounds: tuple[float, float]
+) -> tuple[float, float]:
+    """The calibrated interval on the prior's scale: the posterior's 5–95 % interval
+    ``(low, high)`` widened about ``median`` by :data:`INTERVAL_WIDENING`, each side by
+    its own length (a skewed posterior stays skewed), and kept inside the prior."""
+    k = INTERVAL_WIDENING
+    return max(median - k * (median - low), bounds[0]), min(median + k * (high - median), bounds[1])
 
 
 def _band_statistic(power: np.ndarray, expected: np.ndarray, bands: int) -> float:
@@ -471,8 +493,9 @@ def fit(
     parameters: dict[str, dict[str, Any]] = {}
     u_est = np.median(chain, axis=0)
     for i, q in enumerate(params):
-        c_lo, c_hi = np.quantile(chain[:, i], [lo_q, hi_q])
+        p_lo, p_hi = np.quantile(chain[:, i], [lo_q, hi_q])
         b_lo, b_hi = q.bounds
+        c_lo, c_hi = widened_interval(u_est[i], p_lo, p_hi, (b_lo, b_hi))
         edge = EDGE_FRACTION * (b_hi - b_lo)
         at_edge = [
             name for name, hit in (("low", c_lo - b_lo < edge), ("high", b_hi - c_hi < edge)) if hit
@@ -481,6 +504,8 @@ def fit(
             "estimate": q.from_internal(u_est[i]),
             "ci_low": q.from_internal(c_lo),
             "ci_high": q.from_internal(c_hi),
+            "posterior_q05": q.from_internal(p_lo),
+            "posterior_q95": q.from_internal(p_hi),
             "constrained": not at_edge,
             "prior_low": q.low,
             "prior_high": q.high,
@@ -571,7 +596,11 @@ def fit(
         method={
             "likelihood": "tapered debiased Whittle, linear-noise approximation of the periods",
             "sampler": "emcee (affine-invariant ensemble), uniform prior on each scale",
-            "interval": "posterior 5-95 % quantiles",
+            "interval": (
+                f"posterior 5-95 % quantiles widened {INTERVAL_WIDENING:g}x about the median "
+                "on the prior's scale (calibrated to hold the truth in 90 % of clocks "
+                "simulated in full)"
+            ),
             "free": [q.key for q in params],
             "periods": int(p.size),
             "twins": len(twin_rows),
