@@ -271,9 +271,23 @@ def _sample(
 def widened_interval(
     median: float, low: float, high: float, bounds: tuple[float, float]
 ) -> tuple[float, float]:
-    """The calibrated interval on the prior's scale: the posterior's 5–95 % interval
-    ``(low, high)`` widened about ``median`` by :data:`INTERVAL_WIDENING`, each side by
-    its own length (a skewed posterior stays skewed), and kept inside the prior."""
+    """The calibrated 90 % interval on the prior's scale.
+
+    Parameters
+    ----------
+    median : float
+        The posterior median (on the prior's scale: log for a log prior).
+    low, high : float
+        The posterior's 5 % and 95 % quantiles, same scale.
+    bounds : tuple of float
+        The prior's range, same scale.
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)`` widened about ``median`` by :data:`INTERVAL_WIDENING`, each side
+        by its own length (a skewed posterior stays skewed), kept inside ``bounds``.
+    """
     k = INTERVAL_WIDENING
     return max(median - k * (median - low), bounds[0]), min(median + k * (high - median), bounds[1])
 
