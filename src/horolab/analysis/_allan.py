@@ -69,46 +69,50 @@ def oadev(x: np.ndarray, ms: np.ndarray, rate: float) -> tuple[np.ndarray, np.nd
         Averaging times in s, the deviation (dimensionless) and the number of terms;
         factors that leave fewer than two terms are dropped.
     """
+    return _per_factor(x, ms, rate, _oadev_one)
+
+
+def _per_factor(x: np.ndarray, ms: np.ndarray, rate: float, one) -> tuple:
+    """``one(x, m, tau, rate) -> (dev, n)`` at each averaging factor of ``ms`` (as allantools
+    forms them); factors that leave fewer than two terms are dropped."""
     m_all, taus = _split(ms, rate)
-    n_x = x.size
     dev = np.zeros(m_all.size)
     ns = np.zeros(m_all.size)
     for j, mf in enumerate(m_all):
-        m = int(mf)
-        n = max(0, n_x - 2 * m)
-        v = x[2 * m : 2 * m + n] - 2 * x[m : m + n] + x[:n]
-        s = np.sum(v * v)
-        n = max(n, 1)
-        dev[j] = np.sqrt(s / (2.0 * n)) / m * rate
-        ns[j] = n
+        dev[j], ns[j] = one(x, int(mf), taus[j], rate)
     keep = ns > 1
     return taus[keep], dev[keep], ns[keep]
+
+
+def _oadev_one(x: np.ndarray, m: int, tau: float, rate: float) -> tuple[float, int]:
+    """The overlapping Allan deviation at factor ``m`` (NIST SP 1065 eq. 11), its terms."""
+    n = max(0, x.size - 2 * m)
+    v = x[2 * m : 2 * m + n] - 2 * x[m : m + n] + x[:n]
+    s = np.sum(v * v)
+    n = max(n, 1)
+    return np.sqrt(s / (2.0 * n)) / m * rate, n
 
 
 def mdev(x: np.ndarray, ms: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Modified Allan deviation of phase ``x`` (NIST SP 1065 eq. 14), one running sum
     per averaging factor; arguments and returns as for :func:`oadev`."""
-    m_all, taus = _split(ms, rate)
+    return _per_factor(x, ms, rate, _mdev_one)
+
+
+def _mdev_one(x: np.ndarray, m: int, tau: float, rate: float) -> tuple[float, int]:
+    """The modified Allan deviation at factor ``m`` (NIST SP 1065 eq. 14), its terms."""
     n_x = x.size
-    dev = np.zeros(m_all.size)
-    ns = np.zeros(m_all.size)
-    for j, mf in enumerate(m_all):
-        m = int(mf)
-        tau = taus[j]
-        # the first inner sum (j = 0), then each next one by adding its change
-        e0 = max(0, min(m, n_x - 2 * m))
-        v = np.sum(x[2 * m : 2 * m + e0] - 2 * x[m : m + e0] + x[:e0])
-        s = v * v
-        e = max(0, n_x - 3 * m)
-        n = e + 1
-        step = x[3 * m : 3 * m + e] - 3 * x[2 * m : 2 * m + e] + 3 * x[m : m + e] - x[:e]
-        v_arr = v + np.cumsum(step)
-        s = s + np.sum(v_arr * v_arr)
-        s /= 2.0 * m * m * tau * tau * n
-        dev[j] = np.sqrt(s)
-        ns[j] = n
-    keep = ns > 1
-    return taus[keep], dev[keep], ns[keep]
+    # the first inner sum (j = 0), then each next one by adding its change
+    e0 = max(0, min(m, n_x - 2 * m))
+    v = np.sum(x[2 * m : 2 * m + e0] - 2 * x[m : m + e0] + x[:e0])
+    s = v * v
+    e = max(0, n_x - 3 * m)
+    n = e + 1
+    step = x[3 * m : 3 * m + e] - 3 * x[2 * m : 2 * m + e] + 3 * x[m : m + e] - x[:e]
+    v_arr = v + np.cumsum(step)
+    s = s + np.sum(v_arr * v_arr)
+    s /= 2.0 * m * m * tau * tau * n
+    return np.sqrt(s), n
 
 
 def _sw(t: np.ndarray, alpha: int) -> np.ndarray:

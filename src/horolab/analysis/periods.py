@@ -22,20 +22,25 @@ from ._validate import period_series
 MIN_PERIODS = 4
 
 
-def _central_moments(p: np.ndarray) -> tuple[float, float, float]:
-    """``m2, m3, m4``: the biased central moments (scipy.stats' ``_moment``, one pass)."""
+def _central_moments(p: np.ndarray) -> tuple[float, float, float] | None:
+    """``m2, m3, m4``: the biased central moments (scipy.stats' ``_moment``, one pass);
+    None where the series is constant to round-off (scipy's test, then NaN results)."""
     d = p - p.mean()
     d2 = d**2
-    return float(np.mean(d2)), float(np.mean(d2 * d)), float(np.mean(d2 * d2))
+    m2 = float(np.mean(d2))
+    if m2 <= (np.finfo(np.float64).eps * float(p.mean())) ** 2:
+        return None
+    return m2, float(np.mean(d2 * d)), float(np.mean(d2 * d2))
 
 
 def _skew_kurtosis(p: np.ndarray) -> tuple[float, float]:
     """Adjusted skewness ``G1`` and bias-corrected excess kurtosis ``G2`` (the formulas of
     ``scipy.stats.skew(bias=False)`` and ``kurtosis(bias=False)``); NaN when constant."""
     n = float(p.size)
-    m2, m3, m4 = _central_moments(p)
-    if m2 <= (np.finfo(np.float64).eps * float(p.mean())) ** 2:
+    moments = _central_moments(p)
+    if moments is None:
         return float("nan"), float("nan")
+    m2, m3, m4 = moments
     skew = ((n - 1.0) * n) ** 0.5 / (n - 2.0) * m3 / m2**1.5
     kurt = 1.0 / (n - 2) / (n - 3) * ((n**2 - 1.0) * m4 / m2**2.0 - 3 * (n - 1) ** 2.0)
     # scipy forms the Pearson kurtosis and then subtracts 3: the same rounding here
@@ -53,9 +58,10 @@ def _kurtosis_test(p: np.ndarray) -> tuple[float, float]:
     """Anscombe–Glynn test of the kurtosis, one-sided (heavier tails): ``(z, p)``, the
     formulas of ``scipy.stats.kurtosistest(alternative="greater")``."""
     n = float(p.size)
-    m2, _, m4 = _central_moments(p)
-    if m2 <= (np.finfo(np.float64).eps * float(p.mean())) ** 2:
+    moments = _central_moments(p)
+    if moments is None:
         return float("nan"), float("nan")
+    m2, _, m4 = moments
     b2 = m4 / m2**2.0
     e = 3.0 * (n - 1) / (n + 1)
     varb2 = 24.0 * n * (n - 2) * (n - 3) / ((n + 1) * (n + 1.0) * (n + 3) * (n + 5))
