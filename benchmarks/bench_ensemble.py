@@ -383,15 +383,15 @@ def fig5_grid_section() -> dict:
         ]
 
     out = {}
-    for scheme in ("verlet", "rk4-events"):
-        clocks = grid(scheme)
+    fixed_clocks = grid("verlet")
+    for scheme, clocks in (("verlet", fixed_clocks), ("rk4-events", grid("rk4-events"))):
         simulate_ensemble(clocks[:2], periods=2, seeds=[0, 1], progress=False)  # JIT apart
         t0 = time.perf_counter()
         c0 = time.process_time()
         runs = simulate_ensemble(clocks, periods=periods, seeds=seeds, progress=False)
         out[scheme] = (time.perf_counter() - t0, time.process_time() - c0, runs)
     z_sd, z_mean, skipped, by_theory = [], [], 0, 0
-    for clock, a, b in zip(grid("verlet"), out["verlet"][2], out["rk4-events"][2], strict=True):
+    for clock, a, b in zip(fixed_clocks, out["verlet"][2], out["rk4-events"][2], strict=True):
         pa, pb = np.asarray(a.periods["period_s"]), np.asarray(b.periods["period_s"])
         if pa.size < periods // 2 or pb.size < periods // 2:
             skipped += 1  # region 1: the clock stops (in both schemes, or it is counted)

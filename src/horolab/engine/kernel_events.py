@@ -60,14 +60,9 @@ from .rules import escapement_torque, event_tick, noise_torque
 
 
 @njit(cache=True, nogil=True)
-def rk4(a, w, h, k, c, f):
-    """One RK4 step of α' = ω, ω' = −k sin α − c ω + f (f held), length h."""
-    return rk4_sin(a, w, math.sin(a), h, k, c, f)
-
-
-@njit(cache=True, nogil=True)
 def rk4_sin(a, w, sin_a, h, k, c, f):
-    """:func:`rk4` with sin α at the start given (the previous step's end has it)."""
+    """One RK4 step of α' = ω, ω' = −k sin α − c ω + f (f held), length h, with
+    ``sin_a`` = sin α at its start given (the previous step's end has it)."""
     k1a = w
     k1w = -k * sin_a - c * w + f
     a2 = a + 0.5 * h * k1a
