@@ -321,6 +321,91 @@ def invariant_section() -> dict:
     }
 
 
+def event_lanes_section() -> dict:
+    """The Δt-invariant scheme's lane kernel against its single-clock loop: 64 clocks of
+    the Fig. 5 pendulum at 5 ms, the same streams, bit-identical results checked."""
+    from horolab.engine import ensemble as EN
+    from horolab.engine.rng import seed_state
+
+    m, periods = 64, 300
+    clocks = [
+        fig5(
+            q=4000.0,
+            torque=0.001 + 0.009 * i / (m - 1),
+            dt=5e-3,
+            scheme="rk4-events",
+            noise=WhiteNoise(intensity_N2m2s=1e-3**2 * 2e-5),
+            transient=0,
+            start="steady",
+        )
+        for i in range(m)
+    ]
+    seeds = np.random.SeedSequence(3).spawn(m)
+
+    def lanes():
+        return EN.run_ensemble(clocks, periods, [np.random.default_rng(s) for s in seeds])
+
+    def single():
+        streams = [seed_state(np.random.default_rng(s)) for s in seeds]
+        return EN._run_events(clocks, np.full(m, periods), streams, 1 << 16, None)
+
+    t0 = time.perf_counter()
+    EN.run_ensemble(clocks[:2], 2, [np.random.default_rng(0), np.random.default_rng(1)])
+    jit = time.perf_counter() - t0
+    threads = numba.get_num_threads()
+    cores = os.cpu_count() or 1
+    rows, base, same = [], None, None
+    try:
+        for label, run, n_threads in (
+            ("single-clock loop, the clocks in turn, one thread (baseline)", single, 1),
+            ("lane kernel, one thread", lanes, 1),
+            (f"lane kernel, {threads} threads", lanes, threads),
+        ):
+            numba.set_num_threads(n_threads)
+            wall, cpu = math.inf, math.inf
+            for _ in range(3):  # the best of three
+                t0, c0 = time.perf_counter(), time.process_time()
+                res = run()
+                wall = min(wall, time.perf_counter() - t0)
+                cpu = min(cpu, time.process_time() - c0)
+            # the steps each clock needs, to its last crossing (both paths count alike)
+            steps = sum(int(r.crossings[-1, 0] / 5e-3) + 1 for r in res)
+            if base is None:
+                base, ref = wall, res
+            else:
+                same = sum(
+                    np.array_equal(a.crossings, b.crossings) and np.array_equal(a.ticks, b.ticks)
+                    for a, b in zip(ref, res, strict=True)
+                )
+            rows.append(
+                {
+                    "what": label,
+                    "ns per clock-step (wall)": wall / steps * 1e9,
+                    "ns per clock-step per core": wall
+                    / steps
+                    * 1e9
+                    * (cores if n_threads > 1 else 1),
+                    "CPU s": cpu,
+                    "speed-up (wall)": base / wall,
+                }
+            )
+    finally:
+        numba.set_num_threads(threads)
+    notes = (
+        f"{m} clocks (Q = 4000, torques 0.1-1 Ncm, α_r = 0.05 rad, Δt = 5 ms, white noise of "
+        f"intensity σ²·20 µs with σ = 0.1 Ncm), {periods} periods each from the limit cycle; "
+        "each run includes its set-up and the raw numbers' drawing (on one thread). The "
+        "clock-steps counted are those each clock needs (to its last recorded crossing). "
+        f"Lane kernel JIT or cache load: {jit:.2f} s, not included. Results of the lane "
+        f"kernel equal the single-clock loop's bit for bit for {same} of {m} clocks."
+    )
+    return {
+        "title": "Δt-invariant scheme: lane kernel vs single-clock loop",
+        "rows": rows,
+        "notes": notes,
+    }
+
+
 def _batch_stats(periods: np.ndarray, batches: int = 10) -> tuple[float, float, float, float]:
     """σ_T, its standard error, the mean period and its standard error, the errors from
     the spread over ``batches`` consecutive batches (the periods are correlated)."""
@@ -382,14 +467,32 @@ def fig5_grid_section() -> dict:
             for t in torques
         ]
 
+    from horolab.engine import ensemble as EN
+
     out = {}
     fixed_clocks = grid("verlet")
-    for scheme, clocks in (("verlet", fixed_clocks), ("rk4-events", grid("rk4-events"))):
-        simulate_ensemble(clocks[:2], periods=2, seeds=[0, 1], progress=False)  # JIT apart
-        t0 = time.perf_counter()
-        c0 = time.process_time()
-        runs = simulate_ensemble(clocks, periods=periods, seeds=seeds, progress=False)
-        out[scheme] = (time.perf_counter() - t0, time.process_time() - c0, runs)
+    event_clocks = grid("rk4-events")
+    lanes = EN._run_event_lanes
+    for scheme, clocks in (
+        ("verlet", fixed_clocks),
+        ("rk4-events", event_clocks),
+        ("single-clock loop", event_clocks),
+    ):
+        if scheme == "single-clock loop":
+            # the scheme as it ran before its lane kernel: each clock by its own loop
+            EN._run_event_lanes = EN._run_events
+        try:
+            simulate_ensemble(clocks[:2], periods=2, seeds=[0, 1], progress=False)  # JIT apart
+            t0 = time.perf_counter()
+            c0 = time.process_time()
+            runs = simulate_ensemble(clocks, periods=periods, seeds=seeds, progress=False)
+            out[scheme] = (time.perf_counter() - t0, time.process_time() - c0, runs)
+        finally:
+            EN._run_event_lanes = lanes
+    same = sum(
+        np.array_equal(a.periods["period_s"], b.periods["period_s"])
+        for a, b in zip(out["rk4-events"][2], out["single-clock loop"][2], strict=True)
+    )
     z_sd, z_mean, skipped, by_theory = [], [], 0, 0
     for clock, a, b in zip(fixed_clocks, out["verlet"][2], out["rk4-events"][2], strict=True):
         pa, pb = np.asarray(a.periods["period_s"]), np.asarray(b.periods["period_s"])
@@ -420,6 +523,12 @@ def fig5_grid_section() -> dict:
             "CPU s": out["rk4-events"][1],
             "speed-up (wall)": wall_v / out["rk4-events"][0],
         },
+        {
+            "scheme": "the same, each clock by the single-clock loop, one thread",
+            "wall s": out["single-clock loop"][0],
+            "CPU s": out["single-clock loop"][1],
+            "speed-up (wall)": wall_v / out["single-clock loop"][0],
+        },
     ]
     match = [
         {
@@ -445,7 +554,9 @@ def fig5_grid_section() -> dict:
             "periods, so the spread of batches understates them); elsewhere (the clock "
             "barely kept going, region 1) from 10 batches of 200 periods. Points where a "
             f"clock stops are left out ({skipped} of 80). If the schemes agree, z has mean "
-            "0, sd 1 and |z| < 2 in about 95 % of points."
+            "0, sd 1 and |z| < 2 in about 95 % of points. The Δt-invariant rows run the "
+            "scheme's lane kernel, and the last row each clock by its single-clock loop: "
+            f"the period tables of the two are identical for {same} of 80 clocks."
         ),
         "extra": match,
     }
@@ -625,6 +736,7 @@ def run() -> list[dict]:
         ensemble_section(),
         isa_section(),
         invariant_section(),
+        event_lanes_section(),
         grid,
         {"title": "Fig. 5 grid: per-point agreement of the two schemes", "rows": match},
         peers_section(),

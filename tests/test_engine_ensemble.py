@@ -8,6 +8,7 @@ import pytest
 from horolab import (
     ChronometerEscapement,
     Clock,
+    DeadbeatEscapement,
     GasNoise,
     GrasshopperEscapement,
     Integration,
@@ -152,3 +153,53 @@ def test_ensemble_padded_to_whole_vectors_equals_single_runs():
     together = simulate_ensemble(clocks, periods=6, seeds=seeds)
     for i in (0, 6, 12):
         _same(together[i], simulate(clocks[i], periods=6, seed=seeds[i]))
+
+
+@pytest.mark.parametrize(
+    "esc, noise",
+    [
+        (None, WhiteNoise(intensity_N2m2s=2e-11)),
+        (
+            ChronometerEscapement(0.02, 0.06),
+            MaxwellBoltzmannNoise(amplitude_Nm=0.05, sign="random"),
+        ),
+        (DeadbeatEscapement(0.01, 0.15, 0.1), GasNoise(torque_scale_Nm=1e-3, samples=500)),
+    ],
+    ids=["relay-white", "chronometer-mb", "deadbeat-gas"],
+)
+def test_event_lanes_equal_single_runs(esc, noise):
+    """21 clocks of the Δt-invariant scheme (steps of 2-5 ms, different pendulums and
+    torques) fill its SIMD lanes over two chunks, padded to whole vectors; each equals
+    its single run bit for bit, the one swinging beyond 1 rad (whose steps the vector
+    pass hands to the event pass) included."""
+    clocks = [
+        _clock(
+            q=300.0 + 30.0 * i,
+            torque=0.006 + 0.0004 * i,
+            dt=2e-3 + 1.5e-4 * i,
+            scheme="rk4-events",
+            esc=esc,
+            noise=noise,
+        )
+        for i in range(20)
+    ]
+    clocks.append(
+        Clock(
+            Pendulum(length_m=0.5, quality_factor=3000.0),
+            esc or GrasshopperEscapement(0.01, 0.05),
+            noise,
+            Integration(
+                dt_s=2e-3, scheme="rk4-events", start="amplitude", initial_amplitude_rad=1.3
+            ),
+        )
+    )
+    seeds = np.random.SeedSequence(17).spawn(len(clocks))
+    together = simulate_ensemble(clocks, periods=8, seeds=seeds)
+    assert together[-1].periods["amplitude_pos_rad"].max() > 1.1
+    assert all(len(r.periods["period_s"]) == 8 for r in together)
+    for i in (0, 8, 13, 19, 20):
+        _same(together[i], simulate(clocks[i], periods=8, seed=seeds[i]))
+    # and in another company: a clock's result does not depend on its lane
+    pair = simulate_ensemble([clocks[13], clocks[0]], periods=8, seeds=[seeds[13], seeds[0]])
+    _same(pair[0], together[13])
+    _same(pair[1], together[0])

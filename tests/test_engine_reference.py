@@ -27,9 +27,10 @@ from horolab import (
 from horolab.engine import initial_state
 from horolab.engine import kernel as K
 from horolab.engine import lanes as L
+from horolab.engine import lanes_events as LE
 from horolab.engine import rules as R
 from horolab.engine.driver import draw_raw, kernel_args
-from horolab.engine.ensemble import pack_lanes
+from horolab.engine.ensemble import lane_layout, pack_event_lanes, pack_lanes
 from horolab.engine.kernel_events import integrate_chunk_events
 from horolab.engine.reference import reference_run, reference_run_events
 from horolab.engine.rng import seed_state
@@ -360,3 +361,65 @@ def test_kernels_refuse_unknown_codes():
     assert R.escapement_torque(0, 1.0, 0.1, 0.0, 0.05, 1.0, 1.0) == 0.0
     assert np.isnan(R.noise_torque_scalar(9, 1.0, 0.0, 0.0, 0.0, 0.0, table, 0.5))
     assert np.isnan(R.noise_torque_lane(9, 1.0, 0.0, 0.0, 0.0, 0.0, table, 0.5))
+
+
+def event_lanes_run(clock: Clock, seeds: list[int], steps: int, alpha0: float = 0.3):
+    """Run ``clock`` once per seed in the event scheme's lane kernel (one group), from
+    rest at alpha0, on raw numbers drawn from each seed's stream. Returns per lane
+    (crossings, ticks) and its raw numbers."""
+    m = len(seeds)
+    kn = kernel_args(clock)[6]
+    widths, lane = lane_layout(m, 1)
+    S = pack_event_lanes([clock] * m, [alpha0] * m, lane)
+    lanes = len(widths) * L.WIDTH
+    raw = np.zeros((lanes, steps))
+    for i, s in enumerate(seeds):
+        draw_raw(seed_state(np.random.default_rng(s)), kn, steps, out=raw[lane[i]])
+    cross = np.empty((lanes, 1000, K.C_COLS))
+    ticks = np.empty((lanes, 1000, 2))
+    nc = np.zeros(lanes, dtype=np.int64)
+    nt = np.zeros(lanes, dtype=np.int64)
+    done = np.zeros(1, dtype=np.int64)
+    cols = np.zeros(1, dtype=np.int64)
+    code = int(clock.escapement.kernel_params()[0])
+    bounds = np.array([0, len(widths)])
+    LE.integrate_groups(
+        bounds, np.ones(1, bool), code, widths, done, cols, steps, S, raw, kn.code, kn.table,
+        cross, ticks, nc, nt,
+    )  # fmt: skip
+    assert done[0] == cols[0] == steps
+    q = lane[:m]
+    return [(cross[j, : nc[j]], ticks[j, : nt[j]]) for j in q], [raw[j] for j in q]
+
+
+@pytest.mark.parametrize(
+    "esc",
+    [
+        GrasshopperEscapement(0.01, 0.1, "driving"),
+        ChronometerEscapement(0.05, 0.05, "both"),
+        DeadbeatEscapement(0.05, 0.2, 0.1),
+    ],
+    ids=lambda e: repr(e),
+)
+@pytest.mark.parametrize(
+    "noise",
+    [WhiteNoise(std_Nm=0.05), MaxwellBoltzmannNoise(amplitude_Nm=0.5, sign="random")],
+    ids=lambda n: type(n).__name__,
+)
+def test_event_lanes_equal_reference(esc, noise):
+    """Nine clocks of the Δt-invariant scheme in its lane kernel (a vector of eight and
+    one in scalar code) against the naive reference, each on its own raw numbers."""
+    dt, steps = SCHEMES["rk4-events"][2:]
+    clock = Clock(
+        Pendulum(length_m=0.25, quality_factor=50.0),
+        esc,
+        noise,
+        Integration(dt_s=dt, scheme="rk4-events"),
+    )
+    relay0 = initial_state(clock, 0.3)[0][K.RELAY]
+    runs, raws = event_lanes_run(clock, list(range(30, 39)), steps)
+    for (got_c, got_t), raw in zip(runs, raws, strict=True):
+        ref_c, ref_t = reference_run_events(clock, raw, 0.3, relay0)
+        assert len(ref_c) >= 3
+        _agree(got_c, ref_c)
+        _agree(got_t, ref_t)

@@ -5,8 +5,8 @@ numba compiles each kernel variant on its first use and caches it beside the sou
 (``__pycache__``); a later process loads it in milliseconds. Each step here is a tiny
 run that makes one group of variants compile (or load):
 
-* the event scheme (RK4 with events), serial and parallel, which also finds limit
-  cycles;
+* the event scheme (RK4 with events): its single-clock loop, which also finds limit
+  cycles, and its lane kernel for each escapement code;
 * the fixed scheme's lane kernel for each escapement code (every registered kind at
   its defaults, and each grasshopper form) and noise kind: the single-clock loop, the
   vector lanes and their parallel groups;
@@ -84,7 +84,7 @@ def _events() -> None:
     from .engine.limit_cycle import limit_cycle_amplitude
 
     cfg = _config(_RELAY, _NOISES[1][1], "rk4-events")
-    _runs(cfg, (1, 2))
+    _runs(cfg, (1,))
     clock = clock_from_config(cfg)
     limit_cycle_amplitude(clock, 0.3)
 
@@ -111,6 +111,10 @@ def _audio() -> None:
 def steps() -> list[Step]:
     """The warm-up's steps, in order."""
     out = [Step("event scheme (RK4 with events) and the limit-cycle search", _events)]
+    for fam, esc in _escapements():
+        cfg = _config(esc, _NOISES[1][1], "rk4-events")
+        # (the noise kind is a run-time argument of this kernel: one per escapement code)
+        out.append(Step(f"event scheme in lanes, {fam}", lambda cfg=cfg: _runs(cfg, (2,))))
     out.append(Step("Appendix A gas", _gas))
     out.append(Step("listen's zero-phase high-pass, one block and blocks in lanes", _audio))
     for fam, esc in _escapements():

@@ -4,9 +4,10 @@ The fixed-step scheme runs in the lane kernel (:mod:`horolab.engine.lanes`): eve
 clock is a lane with its own state, its own xoshiro256++ stream (seeded from the
 clock's numpy ``Generator``, :mod:`horolab.engine.rng`) and its own event buffers;
 the lanes are split into one group of chunks per core (``prange``) and vectorised
-inside a chunk. The event scheme (:mod:`horolab.engine.kernel_events`) has no lane
-form: its clocks run one after the other on noise drawn in blocks from the same
-per-clock streams.
+inside a chunk. The event scheme runs in its own lane kernel
+(:mod:`horolab.engine.lanes_events`), on raw numbers drawn in blocks from the same
+per-clock streams; a clock alone runs its single-clock loop
+(:mod:`horolab.engine.kernel_events`).
 
 A clock computes the same bits whichever lane, chunk or group it runs in, so an
 ensemble of one equals :func:`horolab.simulate`, and a clock's result does not
@@ -19,11 +20,12 @@ import math
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..model import Clock
 from . import kernel as K
 from . import lanes as L
+from . import lanes_events as LE
 from .driver import (
     DEFAULT_BLOCK_STEPS,
     KernelArgs,
@@ -73,41 +75,11 @@ def _events_each(active, offset, n_raw, raw, state, pars, noise, out):
             )
 
 
-@njit(cache=True, parallel=True, nogil=True)
-def _events_many(groups, active, offset, n_raw, raw, state, pars, noise, out):
-    """:func:`_events_each` by prange: one contiguous group of clocks per thread."""
-    st, ist = state
-    k, c, inv_i, gamma, dt, esc = pars
-    ncode, npar, table = noise
-    cross, ticks = out
-    n = st.shape[0]
-    for g in prange(groups):
-        lo = g * n // groups
-        hi = (g + 1) * n // groups
-        _events_each(
-            active[lo:hi],
-            offset[lo:hi],
-            n_raw[lo:hi],
-            raw[lo:hi],
-            (st[lo:hi], ist[lo:hi]),
-            (k[lo:hi], c[lo:hi], inv_i[lo:hi], gamma[lo:hi], dt[lo:hi], esc[lo:hi]),
-            (ncode, npar[lo:hi], table),
-            (cross[lo:hi], ticks[lo:hi]),
-        )
-
-
 def event_pars(args: list[KernelArgs]) -> tuple:
     """The ``pars`` bundle of :func:`_events_each` for clocks with these kernel arguments."""
     esc = np.stack([a.esc for a in args]) if args else np.zeros((0, 4))
     columns = (np.array([getattr(a, f) for a in args]) for f in ("k", "c", "inv_i", "gamma", "dt"))
     return (*columns, esc)
-
-
-#: the event scheme over a group of clocks, and its parallel form. A single group runs
-#: the serial kernel directly: a parallel launch costs milliseconds here. (Module-level
-#: functions both: a compiled function captured in a closure would change numba's
-#: cache key in every process, and the parallel form would compile in each.)
-EVENT_KERNELS = (_events_each, _events_many)
 
 
 def run_ensemble(
@@ -132,7 +104,9 @@ def run_ensemble(
     runs: list[RawRun | None] = [None] * m
     for idx in ensemble_groups(clocks):
         group = [clocks[i] for i in idx]
-        run = _run_events if group[0].integration.scheme == "rk4-events" else _run_lanes
+        run = _run_lanes
+        if group[0].integration.scheme == "rk4-events":
+            run = _run_event_lanes if len(group) > 1 else _run_events
         part = run(group, need[idx], [streams[i] for i in idx], block_steps, progress)
         for i, r in zip(idx, part, strict=True):
             runs[i] = r
@@ -141,11 +115,11 @@ def run_ensemble(
 
 def ensemble_key(clock: Clock) -> tuple:
     """What the clocks of one kernel call share: the integration scheme, the noise code,
-    its raw numbers and its table, and for the fixed-step scheme the escapement code
-    (a constant of the lane kernel)."""
+    its raw numbers and its table, and the escapement code (a constant of both lane
+    kernels)."""
     scheme = clock.integration.scheme
     kn = clock.noise.kernel_noise(clock.integration.dt_s)
-    code = int(clock.escapement.kernel_params()[0]) if scheme == "verlet" else -1
+    code = int(clock.escapement.kernel_params()[0])
     return (scheme, kn.code, kn.raw, kn.table.tobytes(), code)
 
 
@@ -235,6 +209,19 @@ def lane_layout(n_clocks: int, groups: int = 1) -> tuple[np.ndarray, np.ndarray]
     return widths, lanes.astype(np.int64)
 
 
+def _lane_groups(m: int, pad: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The layout of m clocks and ``pad`` copies in lanes, one group of chunks per
+    thread: chunk widths, each lane (the copies' last), the groups' chunk bounds and the
+    group of each of the m clocks."""
+    groups = _groups(m + pad)
+    widths, lane = lane_layout(m + pad, groups)
+    n_chunks = len(widths)
+    groups = min(groups, n_chunks)
+    bounds = np.array([g * n_chunks // groups for g in range(groups + 1)], dtype=np.int64)
+    group_of = np.searchsorted(bounds, lane[:m] // L.WIDTH, side="right") - 1
+    return widths, lane, bounds, group_of
+
+
 def _aligned_zeros(n: int, dtype, align: int = 64) -> np.ndarray:
     """n zeros starting on an ``align``-byte boundary (a cache line).
 
@@ -321,10 +308,8 @@ def _run_lanes(
     # pad to whole vectors with copies of the last clock (a lane in scalar code costs
     # as much as ten in a vector); the copies' records are never read
     pad = (-m) % L.VECTOR if m > 1 else 0
-    groups = _groups(m + pad)
-    widths, lane = lane_layout(m + pad, groups)
-    n_chunks = len(widths)
-    groups = min(groups, n_chunks)
+    widths, lane, bounds, group_of = _lane_groups(m, pad)
+    n_chunks, groups = len(widths), len(bounds) - 1
     S, RS, table = pack_lanes(
         clocks + clocks[-1:] * pad,
         a0 + a0[-1:] * pad,
@@ -334,7 +319,6 @@ def _run_lanes(
     lane = lane[:m]
     code = int(clocks[0].escapement.kernel_params()[0])
     kn0 = clocks[0].noise.kernel_noise(clocks[0].integration.dt_s)
-    bounds = np.array([g * n_chunks // groups for g in range(groups + 1)], dtype=np.int64)
     steps = np.zeros(groups, dtype=np.int64)
     cap = _buffer_rows(clocks, block_steps)
     lanes = n_chunks * w
@@ -342,7 +326,6 @@ def _run_lanes(
     ticks = np.empty((lanes, 4 * cap, 2))
     nc = np.zeros(lanes, dtype=np.int64)
     nt = np.zeros(lanes, dtype=np.int64)
-    group_of = np.searchsorted(bounds, lane // w, side="right") - 1
     dts = np.array([cl.integration.dt_s for cl in clocks])
     rec = _Records(m, progress)
     active = np.ones(m, dtype=np.bool_)
@@ -400,19 +383,11 @@ def _run_events(
     block_steps: int,
     progress,
 ) -> list[RawRun]:
-    """The event scheme: the clocks in turn (a group per core) on noise drawn in blocks."""
+    """The event scheme by its single-clock loop: the clocks in turn, on one thread, on
+    noise drawn in blocks (a clock alone; an ensemble runs :func:`_run_event_lanes`)."""
     m = len(clocks)
     args = [kernel_args(c) for c in clocks]
     kns = [a.kn for a in args]
-    groups = _groups(m)
-    serial, parallel = EVENT_KERNELS
-
-    def many(groups, *args):
-        if groups == 1:
-            serial(*args)
-        else:
-            parallel(groups, *args)
-
     pars = event_pars(args)
     noise = (kns[0].code, np.stack([kn.params for kn in kns]), kns[0].table)
     # keep the noise block of the whole ensemble near 16 MB (results do not depend on
@@ -443,7 +418,7 @@ def _run_events(
             busy = active & (offset < n_raw)
             if not busy.any():
                 break
-            many(groups, busy, offset, n_raw, raw, (st, ist), pars, noise, (cross, ticks))
+            _events_each(busy, offset, n_raw, raw, (st, ist), pars, noise, (cross, ticks))
             for i in np.flatnonzero(busy):
                 nc, nt = int(ist[i, K.NCROSS]), int(ist[i, K.NTICK])
                 rec.add(i, need[i], cross[i, :nc], ticks[i, :nt])
@@ -457,3 +432,88 @@ def _run_events(
         cr, tk = _joined(rec.cross[i], rec.ticks[i])
         runs.append(RawRun(cr, tk, int(ist[i, K.STEP]), bool(rec.n_cross[i] >= need[i]), a0[i]))
     return runs
+
+
+def pack_event_lanes(
+    clocks: list[Clock], amplitudes_rad: list[float], lanes: np.ndarray
+) -> np.ndarray:
+    """The event lane kernel's state array S for clocks at rest at their amplitudes;
+    clock i in lane ``lanes[i]``."""
+    w = LE.WIDTH
+    n_chunks = int(lanes.max()) // w + 1
+    S = _aligned_zeros(n_chunks * LE.ROWS * w, np.float64)
+    V = S.reshape(n_chunks, LE.ROWS, w)
+    fields = [K.ALPHA, K.OMEGA, K.RELAY, K.SIN, K.E_IN, K.E_DISS, K.E_NOISE, K.A_MAX, K.A_MIN]
+    for i, cl in enumerate(clocks):
+        k, c, inv_i, gamma, dt, esc, kn = kernel_args(cl)
+        st, _ = initial_state(cl, amplitudes_rad[i])
+        ch, j = divmod(int(lanes[i]), w)
+        V[ch, list(LE.STATE_ROWS), j] = st[fields]
+        V[ch, list(LE.PARAM_ROWS), j] = (k, c, inv_i, gamma, dt, *esc[1:4], *kn.params[:5])
+    return S
+
+
+def _run_event_lanes(
+    clocks: list[Clock],
+    need: np.ndarray,
+    streams: list[np.ndarray],
+    block_steps: int,
+    progress,
+) -> list[RawRun]:
+    """The event scheme for clocks of one :func:`ensemble_key`, in its lane kernel.
+
+    Each clock draws its raw numbers from its own stream, block by block, as alone;
+    the lanes of a group all take the same steps (a clock past its last needed
+    crossing goes on stepping, its records unread)."""
+    m = len(clocks)
+    w = LE.WIDTH
+    a0, max_steps = _limits(clocks, need)
+    # pad to whole vectors with copies of the last clock (their records are never read)
+    pad = (-m) % L.VECTOR
+    widths, lane, bounds, group_of = _lane_groups(m, pad)
+    n_chunks, groups = len(widths), len(bounds) - 1
+    S = pack_event_lanes(clocks + clocks[-1:] * pad, a0 + a0[-1:] * pad, lane)
+    lane = lane[:m]
+    args = [kernel_args(c) for c in clocks]
+    code, kn0 = int(args[0].esc[0]), args[0].kn
+    steps = np.zeros(groups, dtype=np.int64)
+    lanes = n_chunks * w
+    # keep the noise block of the whole ensemble near 16 MB (results do not depend on it)
+    block = int(min(block_steps, max(4096, MAX_BLOCK_VALUES // lanes)))
+    cap = _buffer_rows(clocks, block)
+    cross = np.empty((lanes, cap, K.C_COLS))
+    ticks = np.empty((lanes, 4 * cap, 2))
+    nc = np.zeros(lanes, dtype=np.int64)
+    nt = np.zeros(lanes, dtype=np.int64)
+    raw = np.zeros((lanes, block))
+    limit_s = max_steps * np.array([cl.integration.dt_s for cl in clocks])
+    rec = _Records(m, progress)
+    active = np.ones(m, dtype=np.bool_)
+    period_steps = _period_steps(clocks, a0)
+    while active.any():
+        # about the steps the slowest clock still needs (steps past a clock's last
+        # crossing are wasted)
+        n_raw = int(min(block, _steps_left(need - rec.n_cross, period_steps)[active].max()))
+        for i in np.flatnonzero(active):
+            draw_raw(streams[i], args[i].kn, n_raw, out=raw[lane[i]])
+        busy = np.zeros(groups, dtype=np.bool_)
+        busy[group_of[active]] = True
+        cols = np.zeros(groups, dtype=np.int64)
+        while busy.any():
+            LE.integrate_groups(
+                bounds, busy, code, widths, steps, cols, n_raw, S, raw, kn0.code, kn0.table,
+                cross, ticks, nc, nt,
+            )  # fmt: skip
+            for i in np.flatnonzero(active):
+                q = lane[i]
+                rows = cross[q, : nc[q]]
+                rec.add(i, need[i], rows[rows[:, K.C_TIME] < limit_s[i]], ticks[q, : nt[q]])
+            nc[:] = 0
+            nt[:] = 0
+            busy &= cols < n_raw
+        active &= (rec.n_cross < need) & (steps[group_of] < max_steps)
+    dts = limit_s / max_steps
+    return [
+        _raw_run(rec.cross[i], rec.ticks[i], need[i], rec.n_cross[i], max_steps[i], dts[i], a0[i])
+        for i in range(m)
+    ]

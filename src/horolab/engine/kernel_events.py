@@ -18,6 +18,11 @@ piecewise constant over Δt: the pendulum feels its spectrum near ω0, which dif
 from white by a factor sinc²(ω0Δt/2) ≈ 1 − (ω0Δt)²/12, so period statistics carry
 an O((ω0Δt)²) error — 3·10⁻⁶ at Δt = 2 ms for a 2 s pendulum.
 
+Sines are :func:`horolab.engine.vecmath.sin_lane` (within 1.5 ulp of the C
+library's), so the lane form of the scheme (:mod:`horolab.engine.lanes_events`)
+computes the same bits in vector registers; a step is :func:`step_events`, which
+both take.
+
 It emits exactly the records of :mod:`horolab.engine.kernel` (same state layout),
 so the driver and everything downstream are shared. One event per step is
 resolved; a second one inside the remainder of the same step is taken at the
@@ -25,8 +30,6 @@ step's end (this needs ω·Δt comparable to the escapement's widths).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
@@ -57,28 +60,42 @@ from .kernel import (
     hermite_slope,
 )
 from .rules import escapement_torque, event_tick, noise_torque
+from .vecmath import sin_lane, sin_small
 
 
-@njit(cache=True, nogil=True)
-def rk4_sin(a, w, sin_a, h, k, c, f):
+@njit(cache=True, nogil=True, inline="always")
+def rk4_stages(a, w, sin_a, h, k, c, f, exact):
     """One RK4 step of α' = ω, ω' = −k sin α − c ω + f (f held), length h, with
-    ``sin_a`` = sin α at its start given (the previous step's end has it)."""
+    ``sin_a`` = sin α at its start given (the previous step's end has it).
+
+    Returns (α1, ω1, the largest |α| of the three inner stages). The sines are
+    :func:`~horolab.engine.vecmath.sin_lane` (``exact`` true) or its small-angle
+    branch :func:`~horolab.engine.vecmath.sin_small` alone, the same bits wherever
+    the stages stay within |α| ≤ 1 (the lane kernel's vector pass,
+    :mod:`horolab.engine.lanes_events`, checks that and redoes the other steps)."""
     k1a = w
     k1w = -k * sin_a - c * w + f
     a2 = a + 0.5 * h * k1a
     w2 = w + 0.5 * h * k1w
     k2a = w2
-    k2w = -k * math.sin(a2) - c * w2 + f
+    k2w = -k * (sin_lane(a2) if exact else sin_small(a2)) - c * w2 + f
     a3 = a + 0.5 * h * k2a
     w3 = w + 0.5 * h * k2w
     k3a = w3
-    k3w = -k * math.sin(a3) - c * w3 + f
+    k3w = -k * (sin_lane(a3) if exact else sin_small(a3)) - c * w3 + f
     a4 = a + h * k3a
     w4 = w + h * k3w
     k4a = w4
-    k4w = -k * math.sin(a4) - c * w4 + f
+    k4w = -k * (sin_lane(a4) if exact else sin_small(a4)) - c * w4 + f
     a1 = a + h / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
     w1 = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+    return a1, w1, max(abs(a2), abs(a3), abs(a4))
+
+
+@njit(cache=True, nogil=True)
+def rk4_sin(a, w, sin_a, h, k, c, f):
+    """:func:`rk4_stages` with the full sine: (α1, ω1)."""
+    a1, w1, _ = rk4_stages(a, w, sin_a, h, k, c, f, True)
     return a1, w1
 
 
@@ -105,7 +122,7 @@ def segment(acc, t0, a0, w0, sin_a0, h, k, c, gamma, inv_i, m, xi, cross, nc):
     """
     f = (m + xi) * inv_i
     a1, w1 = rk4_sin(a0, w0, sin_a0, h, k, c, f)
-    sin_a1 = math.sin(a1)
+    sin_a1 = sin_lane(a1)
     g0 = -k * sin_a0 - c * w0 + f
     g1 = -k * sin_a1 - c * w1 + f
     nc = record(acc, t0, a0, w0, a1, w1, g0, g1, h, gamma, m, xi, cross, nc)
@@ -166,6 +183,56 @@ def event_fraction(code, p1, s, a0, a1, w0, w1, g0, g1, h):
     return best if best <= 1.0 else -1.0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def step_events(code, esc, pend, t0, a0, w0, s, sin_a0, xi, acc, cross, nc, ticks, nt):
+    """One step of the scheme from (α0, ω0, relay s, sin α0) with noise torque ξ, its
+    records written: returns (α1, ω1, s, sin α1, nc, nt).
+
+    ``esc`` = (p0, p1, p2), the escapement's parameters (``code`` its code); ``pend`` =
+    (k, c, 1/I, γ, Δt); ``t0`` the step's start time; ``acc`` = [E_in, E_diss, E_noise,
+    α_max, α_min] since the last crossing, updated. Crossings go to ``cross[nc]`` (at
+    most two per step) and a tick to ``ticks[nt]``. The single clock's loop
+    (:func:`integrate_chunk_events`) and the lane kernel's event pass
+    (:mod:`horolab.engine.lanes_events`) both take their steps here."""
+    p0, p1, p2 = esc
+    k, c, inv_i, gamma, dt = pend
+    m0 = escapement_torque(code, p0, p1, p2, a0, w0, s)
+    f = (m0 + xi) * inv_i
+    # the tentative step; where no event falls inside it, it is the step
+    a1, w1 = rk4_sin(a0, w0, sin_a0, dt, k, c, f)
+    sin_a1 = sin_lane(a1)
+    g0 = -k * sin_a0 - c * w0 + f
+    g1 = -k * sin_a1 - c * w1 + f
+    th = -1.0
+    if code != E.NONE:
+        m_end = escapement_torque(code, p0, p1, p2, a1, w1, s)
+        if code == E.RELAY or m_end != m0:
+            th = event_fraction(code, p1, s, a0, a1, w0, w1, g0, g1, dt)
+    if th < 0.0:
+        nc = record(acc, t0, a0, w0, a1, w1, g0, g1, dt, gamma, m0, xi, cross, nc)
+        return a1, w1, s, sin_a1, nc, nt
+    am, wm, sin_am, nc = segment(
+        acc, t0, a0, w0, sin_a0, th * dt, k, c, gamma, inv_i, m0, xi, cross, nc
+    )
+    if code == E.RELAY:
+        # the relay always ticks where it flips
+        emit, side = True, (1.0 if s > 0.0 else -1.0)
+        s = -s
+        m_after = p0 * s
+    else:
+        m_after = escapement_torque(code, p0, p1, p2, a1, w1, s)
+        emit, side = event_tick(code, p1, a0, a1, wm, m0, m_after)
+    if emit:
+        ticks[nt, 0] = t0 + th * dt
+        ticks[nt, 1] = side
+        nt += 1
+    a1, w1, sin_a1, nc = segment(
+        acc, t0 + th * dt, am, wm, sin_am, (1.0 - th) * dt, k, c, gamma, inv_i, m_after, xi,
+        cross, nc,
+    )  # fmt: skip
+    return a1, w1, s, sin_a1, nc, nt
+
+
 @njit(cache=True, nogil=True)
 def integrate_chunk_events(
     st, ist, raw, k, c, inv_i, gamma, dt, esc, ncode, npar, table, cross, ticks
@@ -179,9 +246,8 @@ def integrate_chunk_events(
     noise's. Records go to ``cross`` and ``ticks`` with counts in ``ist``; the call
     stops early when a buffer is (nearly) full."""
     code = int(esc[0])
-    p0 = esc[1]
-    p1 = esc[2]
-    p2 = esc[3]
+    pars = (esc[1], esc[2], esc[3])
+    pend = (k, c, inv_i, gamma, dt)
     a0 = st[ALPHA]
     w0 = st[OMEGA]
     s = st[RELAY]
@@ -197,61 +263,14 @@ def integrate_chunk_events(
     cap_c = cross.shape[0]
     cap_t = ticks.shape[0]
     done = 0
-    sin_a0 = math.sin(a0)
+    sin_a0 = sin_lane(a0)
     for i in range(raw.shape[0]):
         if nc >= cap_c - 1 or nt >= cap_t:
             break
         xi = noise_torque(ncode, npar, table, raw[i])
-        t0 = n * dt
-        m0 = escapement_torque(code, p0, p1, p2, a0, w0, s)
-        f = (m0 + xi) * inv_i
-        # the tentative step; where no event falls inside it, it is the step
-        a1, w1 = rk4_sin(a0, w0, sin_a0, dt, k, c, f)
-        sin_a1 = math.sin(a1)
-        g0 = -k * sin_a0 - c * w0 + f
-        g1 = -k * sin_a1 - c * w1 + f
-        th = -1.0
-        if code != E.NONE:
-            m_end = escapement_torque(code, p0, p1, p2, a1, w1, s)
-            if code == E.RELAY or m_end != m0:
-                th = event_fraction(code, p1, s, a0, a1, w0, w1, g0, g1, dt)
-        if th < 0.0:
-            nc = record(acc, t0, a0, w0, a1, w1, g0, g1, dt, gamma, m0, xi, cross, nc)
-        else:
-            am, wm, sin_am, nc = segment(
-                acc, t0, a0, w0, sin_a0, th * dt, k, c, gamma, inv_i, m0, xi, cross, nc
-            )
-            if code == E.RELAY:
-                # the relay always ticks where it flips
-                emit, side = True, (1.0 if s > 0.0 else -1.0)
-                s = -s
-                m_after = p0 * s
-            else:
-                m_after = escapement_torque(code, p0, p1, p2, a1, w1, s)
-                emit, side = event_tick(code, p1, a0, a1, wm, m0, m_after)
-            if emit:
-                ticks[nt, 0] = t0 + th * dt
-                ticks[nt, 1] = side
-                nt += 1
-            a1, w1, sin_a1, nc = segment(
-                acc,
-                t0 + th * dt,
-                am,
-                wm,
-                sin_am,
-                (1.0 - th) * dt,
-                k,
-                c,
-                gamma,
-                inv_i,
-                m_after,
-                xi,
-                cross,
-                nc,
-            )
-        a0 = a1
-        w0 = w1
-        sin_a0 = sin_a1
+        a0, w0, s, sin_a0, nc, nt = step_events(
+            code, pars, pend, n * dt, a0, w0, s, sin_a0, xi, acc, cross, nc, ticks, nt
+        )
         n += 1
         done += 1
     st[ALPHA] = a0
