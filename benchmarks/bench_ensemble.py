@@ -321,6 +321,41 @@ def invariant_section() -> dict:
     }
 
 
+_EVENT_JIT_SCRIPT = """
+import sys, time
+sys.path.insert(0, {here!r})
+import numpy as np
+import bench_ensemble as B
+from horolab.engine.ensemble import run_ensemble
+from horolab.model import WhiteNoise
+clock = B.fig5(dt=5e-3, scheme="rk4-events", noise=WhiteNoise(intensity_N2m2s=2e-11),
+               transient=0, start="amplitude")
+run_ensemble([clock], 2, [np.random.default_rng(0)])  # the single-clock loop and set-up
+t0 = time.perf_counter()
+run_ensemble([clock] * 2, 2, [np.random.default_rng(0), np.random.default_rng(1)])
+print(time.perf_counter() - t0)
+"""
+
+
+def _event_lanes_compile_s() -> float:
+    """Seconds to compile the event lane kernel of the relay, in a fresh process with an
+    empty numba cache (everything else it needs compiled first, apart)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    with tempfile.TemporaryDirectory() as cache:
+        out = subprocess.run(
+            [sys.executable, "-c", _EVENT_JIT_SCRIPT.format(here=here)],
+            env=dict(os.environ, NUMBA_CACHE_DIR=cache),
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    return float(out.stdout.split()[-1])
+
+
 def event_lanes_section() -> dict:
     """The Δt-invariant scheme's lane kernel against its single-clock loop: 64 clocks of
     the Fig. 5 pendulum at 5 ms, the same streams, bit-identical results checked."""
@@ -349,9 +384,8 @@ def event_lanes_section() -> dict:
         streams = [seed_state(np.random.default_rng(s)) for s in seeds]
         return EN._run_events(clocks, np.full(m, periods), streams, 1 << 16, None)
 
-    t0 = time.perf_counter()
     EN.run_ensemble(clocks[:2], 2, [np.random.default_rng(0), np.random.default_rng(1)])
-    jit = time.perf_counter() - t0
+    jit = _event_lanes_compile_s()
     threads = numba.get_num_threads()
     cores = os.cpu_count() or 1
     rows, base, same = [], None, None
@@ -396,7 +430,8 @@ def event_lanes_section() -> dict:
         f"intensity σ²·20 µs with σ = 0.1 Ncm), {periods} periods each from the limit cycle; "
         "each run includes its set-up and the raw numbers' drawing (on one thread). The "
         "clock-steps counted are those each clock needs (to its last recorded crossing). "
-        f"Lane kernel JIT or cache load: {jit:.2f} s, not included. Results of the lane "
+        f"Compiling the relay's lane kernel (fresh cache, one process apart): {jit:.1f} s, "
+        "not included; each escapement code has one, made on first use. Results of the lane "
         f"kernel equal the single-clock loop's bit for bit for {same} of {m} clocks."
     )
     return {

@@ -2,8 +2,10 @@
 
 The paper's concrete example (preset ``fig5``): L = 1 m, m = 1 kg, white torque
 noise 0.1 Ncm per 20 µs step, 300 K, grasshopper torques spanning (0, 1) N cm, for
-Q = 1000 and 4000, integrated with the paper's fixed 20 µs scheme. ΔS is the
-entropy measured per period (damping loss / T); the paper's formula is in the CSV.
+Q = 1000 and 4000. The clocks are integrated by the Δt-invariant scheme at 5 ms with
+the noise given as its intensity (:func:`.common.fig5_events_config`), whose period
+statistics are the paper's 20 µs scheme's within their errors. ΔS is the entropy
+measured per period (damping loss / T); the paper's formula is in the CSV.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 
 from .accuracy_theory import accuracy_linear_noise
 from .base import Context, FigureOutput, clock_with, tidy
-from .common import NCM, fig5_config, loglog_fit, new_figure, torque_grid_Nm
+from .common import EVENTS_DT_S, NCM, fig5_events_config, loglog_fit, new_figure, torque_grid_Nm
 from .regions import Curve, curve, ratio_at_equal_entropy, regions
 
 NAME = "accuracy-vs-entropy"
@@ -22,7 +24,8 @@ LABEL = "fig_5"
 TITLE = "Accuracy N against entropy per period"
 CAPTION = (
     "The accuracy N = (T̄/σ_T)² against the entropy ΔS produced per period, for Q = 1000 and "
-    "4000 (fig5 pendulum, white noise 0.1 Ncm per 20 µs step, 300 K, torques 0.004–1 N cm). "
+    "4000 (fig5 pendulum, white noise of the intensity of 0.1 Ncm per 20 µs step, 300 K, "
+    "torques 0.004–1 N cm; RK4 with events at 5 ms). "
     "Region 1: the escapement does not advance; region 2: N grows as a power of ΔS (the "
     "fitted log–log slope is given; 1 is linear); region 3: saturation, where found."
 )
@@ -32,7 +35,7 @@ Q_VALUES = (1000.0, 4000.0)
 def grasshopper_clocks(torques, q: float, transient: int):
     return [
         clock_with(
-            fig5_config(),
+            fig5_events_config(),
             pendulum={"quality_factor": q},
             escapement={"torque_Nm": float(t)},
             integration={"transient_periods": transient},
@@ -167,9 +170,9 @@ def compute(ctx: Context) -> FigureOutput:
         "torques_Ncm": (torques / NCM).tolist(),
         "periods_per_point": periods,
         "transient_periods": transient,
-        "noise": "white, 0.1 Ncm per 20 µs step",
-        "scheme": "verlet",
-        "dt_s": 2e-5,
+        "noise": "white, intensity of 0.1 Ncm per 20 µs step (2e-11 N² m² s)",
+        "scheme": "rk4-events",
+        "dt_s": EVENTS_DT_S,
         "error_bars": "one run's N error (independent periods assumed; too small)",
     }
     return FigureOutput(tidy(**series), numbers, fig, settings)

@@ -16,6 +16,24 @@ def fig5_config() -> dict:
     return load_preset("fig5")
 
 
+#: step of the Δt-invariant scheme in the figures that use it, s
+EVENTS_DT_S = 5e-3
+
+
+def fig5_events_config() -> dict:
+    """The fig5 preset integrated by the Δt-invariant scheme (RK4 with events, 5 ms),
+    the paper's white noise given as its intensity q = σ²·20 µs (docs/model.md, C6).
+
+    Its period statistics are the paper's fixed 20 µs scheme's: on the paper's Fig. 5
+    grid every point's σ_T and mean period agree within their standard errors
+    (BENCHMARKS.md, "Fig. 5 grid"), at a small fraction of the cost."""
+    cfg = fig5_config()
+    sigma, dt = cfg["noise"]["std_Nm"], cfg["integration"]["dt_s"]
+    cfg["noise"] = {"kind": "white", "intensity_N2m2s": sigma**2 * dt}
+    cfg["integration"].update(scheme="rk4-events", dt_s=EVENTS_DT_S)
+    return cfg
+
+
 def lego_config() -> dict:
     return load_preset("lego")
 

@@ -1,6 +1,7 @@
 """Fig. 6: N against ΔS for four escapements on the same pendulum.
 
-The fig5 pendulum with Q = 4000 and the paper's white noise. The chronometer
+The fig5 pendulum with Q = 4000 and the paper's white noise, integrated as in Fig. 5
+(the Δt-invariant scheme at 5 ms, :func:`.common.fig5_events_config`). The chronometer
 (docs/model.md, C4) impulses once per period, along the motion, while |α| < 0.05 rad; its
 torques are chosen so that it supplies the same energy per period as the
 grasshopper at each grid point (M_c·2δ = 4·M_F0·α_r), so the two curves span the same ΔS.
@@ -17,7 +18,7 @@ import numpy as np
 from ..model.escapements import DeadbeatEscapement, RecoilEscapement
 from .accuracy_vs_entropy import draw_curves, grasshopper_clocks
 from .base import Context, FigureOutput, clock_with, tidy
-from .common import fig5_config, new_figure, torque_grid_Nm
+from .common import fig5_config, fig5_events_config, new_figure, torque_grid_Nm
 from .regions import curve, ratio_at_equal_entropy, regions
 
 NAME = "escapements"
@@ -27,7 +28,8 @@ CAPTION = (
     "N = (T̄/σ_T)² against the entropy per period for the grasshopper, a chronometer "
     "escapement (one impulse per period at |α| < 0.05 rad), a Graham deadbeat (lift 2°, "
     "locking friction 0.1) and an anchor recoil escapement (lift 3°) on the same pendulum "
-    "(fig5, Q = 4000, white noise 0.1 Ncm per 20 µs). The other escapements' torques are "
+    "(fig5, Q = 4000, white noise of the intensity of 0.1 Ncm per 20 µs; RK4 with events at "
+    "5 ms). The other escapements' torques are "
     "set to give the grasshopper's impulse per period at each point."
 )
 Q = 4000.0
@@ -44,7 +46,7 @@ def compute(ctx: Context) -> FigureOutput:
     chrono = ctx.run(
         [
             clock_with(
-                fig5_config(),
+                fig5_events_config(),
                 pendulum={"quality_factor": Q},
                 escapement={
                     "kind": "chronometer",
@@ -65,7 +67,7 @@ def compute(ctx: Context) -> FigureOutput:
         k: ctx.run(
             [
                 clock_with(
-                    fig5_config(),
+                    fig5_events_config(),
                     pendulum={"quality_factor": Q},
                     escapement={"kind": k, "torque_Nm": float(t)},
                     integration={"transient_periods": transient},
