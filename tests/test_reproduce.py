@@ -218,13 +218,16 @@ def test_a_figure_asks_for_more_seeds_only_under_the_paper_grade_default(tmp_pat
 
 def test_each_figure_says_how_its_clocks_were_integrated(out):
     """The manifest and each figure's JSON name the scheme and step of every clock the
-    figure ran: Fig. 1b's steady states by RK4 with events, Fig. 5 at the paper's
-    20 µs, the gas figure no clock at all."""
+    figure ran: Fig. 1b's steady states and Fig. 5 by RK4 with events, Fig. 3 at the
+    paper's 20 µs, the gas figure no clock at all."""
     manifest = json.loads((out / ".horolab-reproduce.json").read_text())["figures"]
     assert manifest["period-vs-torque"]["integration"] == [
-        "RK4 with events (Δt-invariant), Δt = 2000 µs"
+        "RK4 with events (Δt-invariant), Δt = 2 ms"
     ]
-    assert manifest["accuracy-vs-entropy"]["integration"] == ["fixed-step Verlet, Δt = 20 µs"]
+    assert manifest["accuracy-vs-entropy"]["integration"] == [
+        "RK4 with events (Δt-invariant), Δt = 5 ms"
+    ]
+    assert manifest["period-histogram"]["integration"] == ["fixed-step Verlet, Δt = 20 µs"]
     assert manifest["gas-velocities"]["integration"] == []
     meta = json.loads((out / "escapements" / "escapements.json").read_text())
     assert meta["integration"] == manifest["escapements"]["integration"] != []

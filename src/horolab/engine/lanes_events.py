@@ -41,7 +41,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
-import numba
 import numpy as np
 from numba import njit
 
@@ -274,15 +273,19 @@ def _kernel(code: int) -> Callable:
     return k
 
 
-_POOL: ThreadPoolExecutor | None = None
+#: the threads that run the groups, and how many there are
+_POOL: tuple[ThreadPoolExecutor, int] | None = None
 
 
-def _pool() -> ThreadPoolExecutor:
-    """The threads that run the groups (the kernel releases the GIL), made on first use."""
+def _pool(n: int) -> ThreadPoolExecutor:
+    """At least ``n`` threads to run the groups on (the kernel releases the GIL), made
+    on first use and again if more are wanted."""
     global _POOL
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=numba.get_num_threads())
-    return _POOL
+    if _POOL is None or _POOL[1] < n:
+        if _POOL is not None:
+            _POOL[0].shutdown()
+        _POOL = (ThreadPoolExecutor(max_workers=n), n)
+    return _POOL[0]
 
 
 def integrate_groups(
@@ -316,4 +319,4 @@ def integrate_groups(
     if len(todo) == 1:
         one(todo[0])
     else:
-        list(_pool().map(one, todo))
+        list(_pool(len(todo)).map(one, todo))

@@ -64,10 +64,15 @@ def compute_seeds(module, ctx: Context) -> list[FigureOutput]:
 
 
 def scheme_names(schemes: set[tuple[str, float]]) -> list[str]:
-    """How a figure's clocks were integrated, e.g. ``["verlet, Δt = 20 µs"]``; empty for
-    a figure that runs no clock (the gas, the recording's own analysis)."""
+    """How a figure's clocks were integrated, e.g. ``["fixed-step Verlet, Δt = 20 µs"]``
+    (steps of a millisecond or more in ms); empty for a figure that runs no clock (the
+    gas, the recording's own analysis)."""
     names = {"verlet": "fixed-step Verlet", "rk4-events": "RK4 with events (Δt-invariant)"}
-    return [f"{names.get(s, s)}, Δt = {dt * 1e6:g} µs" for s, dt in sorted(schemes)]
+
+    def step(dt: float) -> str:
+        return f"{dt * 1e3:g} ms" if dt >= 1e-3 else f"{dt * 1e6:g} µs"
+
+    return [f"{names.get(s, s)}, Δt = {step(dt)}" for s, dt in sorted(schemes)]
 
 
 def reproduce(names: list[str], ctx: Context, force: bool = False, log=print) -> dict[str, Any]:
