@@ -56,6 +56,7 @@ def run() -> list[dict]:
                 "reused from other figures": m["simulations_cached"],
                 "paper-grade": not m["quick"],
                 "seeds": m.get("seeds", 1),
+                "integration": "; ".join(m.get("integration", [])) or "no clock",
             }
         )
     seconds = sum(r["seconds"] for r in rows)

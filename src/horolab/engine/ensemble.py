@@ -490,12 +490,18 @@ def _run_event_lanes(
     rec = _Records(m, progress)
     active = np.ones(m, dtype=np.bool_)
     period_steps = _period_steps(clocks, a0)
+    members = [np.flatnonzero(group_of == g) for g in range(groups)]
+
+    def draw(g: int) -> None:
+        # each group's clocks draw their raw numbers on the group's thread
+        for i in members[g][active[members[g]]]:
+            draw_raw(streams[i], args[i].kn, n_raw, out=raw[lane[i]])
+
     while active.any():
         # about the steps the slowest clock still needs (steps past a clock's last
         # crossing are wasted)
         n_raw = int(min(block, _steps_left(need - rec.n_cross, period_steps)[active].max()))
-        for i in np.flatnonzero(active):
-            draw_raw(streams[i], args[i].kn, n_raw, out=raw[lane[i]])
+        LE.on_threads(draw, list(range(groups)))
         busy = np.zeros(groups, dtype=np.bool_)
         busy[group_of[active]] = True
         cols = np.zeros(groups, dtype=np.int64)

@@ -28,7 +28,7 @@ function). So a clock computes the same bits here as alone
 company — tested.
 
 Compilation: one kernel per escapement code (a constant of its loops, so each holds
-its own rule alone), made on first use and cached on disk (about 6 s each here); the noise kind is a
+its own rule alone), made on first use and cached on disk (10–15 s each here); the noise kind is a
 run-time argument of the scalar noise pass. Layout: one flat float64 array
 ``S[(chunk·ROWS + row)·WIDTH + lane]`` with constant row offsets (so the loop
 vectorises without run-time alias checks), as in :mod:`horolab.engine.lanes`; the
@@ -315,8 +315,14 @@ def integrate_groups(
         steps[g] += d
         cols[g] += d
 
-    todo = [g for g in range(len(bounds) - 1) if active[g]]
-    if len(todo) == 1:
-        one(todo[0])
-    else:
-        list(_pool(len(todo)).map(one, todo))
+    on_threads(one, [g for g in range(len(bounds) - 1) if active[g]])
+
+
+def on_threads(fn: Callable[[int], None], items: list[int]) -> None:
+    """``fn(item)`` for every item, each on a thread of its own (in this thread if there
+    is one): for work in compiled code that releases the GIL, as the groups' kernels
+    and the drawing of their raw numbers."""
+    if len(items) == 1:
+        fn(items[0])
+    elif items:
+        list(_pool(len(items)).map(fn, items))
