@@ -486,7 +486,8 @@ def _run_event_lanes(
     nc = np.zeros(lanes, dtype=np.int64)
     nt = np.zeros(lanes, dtype=np.int64)
     raw = np.zeros((lanes, block))
-    limit_s = max_steps * np.array([cl.integration.dt_s for cl in clocks])
+    dts = np.array([cl.integration.dt_s for cl in clocks])
+    limit_s = max_steps * dts
     rec = _Records(m, progress)
     active = np.ones(m, dtype=np.bool_)
     period_steps = _period_steps(clocks, a0)
@@ -518,7 +519,6 @@ def _run_event_lanes(
             nt[:] = 0
             busy &= cols < n_raw
         active &= (rec.n_cross < need) & (steps[group_of] < max_steps)
-    dts = limit_s / max_steps
     return [
         _raw_run(rec.cross[i], rec.ticks[i], need[i], rec.n_cross[i], max_steps[i], dts[i], a0[i])
         for i in range(m)
