@@ -9,7 +9,7 @@ run that makes one group of variants compile (or load):
   cycles, and its lane kernel for each escapement code;
 * the fixed scheme's lane kernel for each escapement code (every registered kind at
   its defaults, and each grasshopper form) and noise kind: the single-clock loop, the
-  vector lanes and their parallel groups;
+  vector lanes (which the threads of an ensemble share);
 * the Appendix A gas;
 * ``listen``'s zero-phase high-pass (:mod:`horolab.audio.iir`).
 """

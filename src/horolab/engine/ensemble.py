@@ -3,7 +3,7 @@
 The fixed-step scheme runs in the lane kernel (:mod:`horolab.engine.lanes`): every
 clock is a lane with its own state, its own xoshiro256++ stream (seeded from the
 clock's numpy ``Generator``, :mod:`horolab.engine.rng`) and its own event buffers;
-the lanes are split into one group of chunks per core (``prange``) and vectorised
+the lanes are split into one group of chunks per core (a thread each) and vectorised
 inside a chunk. The event scheme runs in its own lane kernel
 (:mod:`horolab.engine.lanes_events`), on raw numbers drawn in blocks from the same
 per-clock streams; a clock alone runs its single-clock loop
@@ -38,6 +38,7 @@ from .driver import (
 )
 from .kernel_events import integrate_chunk_events
 from .rng import seed_state
+from .threads import on_threads
 
 #: Most raw noise values held at once by an ensemble (16 MB of float64).
 MAX_BLOCK_VALUES = 1 << 21
@@ -502,7 +503,7 @@ def _run_event_lanes(
         # about the steps the slowest clock still needs (steps past a clock's last
         # crossing are wasted)
         n_raw = int(min(block, _steps_left(need - rec.n_cross, period_steps)[active].max()))
-        LE.on_threads(draw, list(range(groups)))
+        on_threads(draw, list(range(groups)))
         busy = np.zeros(groups, dtype=np.bool_)
         busy[group_of[active]] = True
         cols = np.zeros(groups, dtype=np.int64)

@@ -53,7 +53,8 @@ same order, with its state in registers.
 Compilation. Each (escapement code, noise code) has kernels of its own, made on
 first use (:func:`kernels`) with both codes as constants, so each loop holds its own
 escapement's and noise's rules alone (:mod:`horolab.engine.rules`): the single-clock
-loop, the lanes of one thread and their parallel groups. A command compiles only what
+loop and the lanes of one thread, which :func:`integrate_groups` runs once per group
+of chunks, each on a thread of its own. A command compiles only what
 it runs (the first ``horolab simulate`` of the relay with white noise: its
 single-clock loop alone), and numba caches each on disk. The dynamics loops are
 shared between the noise kinds (compiled once per escapement code, parity and width).
@@ -82,13 +83,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import literally, njit
 
 from ..model import escapements as E
 from ..model.noise import NOISE_GAUSSIAN, NOISE_MB, NOISE_NONE, NOISE_TABLE
 from . import kernel as K
 from . import rules as R
 from .rng import next_word, normal, normal_fast, normal_slow, unit
+from .threads import on_threads
 from .vecmath import SIN_SMALL_MAX, bits_of, fma, prefer_wide_vectors, sin_lane, sin_small
 
 #: lanes per vector instruction at the widest (AVX-512, doubles)
@@ -638,8 +640,7 @@ class Kernels:
     """
 
     one: Any  # a single clock: the scalar loop
-    lanes: Any  # chunks of lanes, one thread
-    groups: Any  # groups of chunks, one per thread (prange)
+    lanes: Any  # chunks of lanes, one thread (a group per thread: :func:`integrate_groups`)
 
 
 _KERNELS: dict[tuple[int, int], Kernels] = {}
@@ -692,21 +693,7 @@ def _make_kernels(fcode: int, ncode: int) -> Kernels:
     one_k = njit(**_FLAGS)(_named(one, f"one_{tag}"))
     lanes_k = njit(**_FLAGS)(_named(lanes, f"lanes_{tag}"))
 
-    # (the groups inline the lanes' loop nest rather than call ``lanes_k``: a compiled
-    # function in a closure would change numba's cache key in every process)
-    def groups(bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt):
-        prefer_wide_vectors()
-        for g in prange(bounds.shape[0] - 1):
-            if active[g]:
-                steps[g] += _run(
-                    rflag, fcode, ncode, raw_kind, widths, bounds[g], bounds[g + 1], steps[g],
-                    n_steps, S, RS, table, cross, ticks, nc, nt,
-                )  # fmt: skip
-
-    groups_k = njit(cache=True, nogil=True, parallel=True, error_model="numpy")(
-        _named(groups, f"groups_{tag}")
-    )
-    return Kernels(one_k, lanes_k, groups_k)
+    return Kernels(one_k, lanes_k)
 
 
 def integrate_lanes(
@@ -753,8 +740,16 @@ def integrate_groups(
     nt,
 ) -> None:
     """:func:`integrate_lanes` for each active group of chunks ``bounds[g]:bounds[g+1]``,
-    one group per thread; ``steps[g]`` (the group's step count) is advanced."""
+    one group per thread (:mod:`horolab.engine.threads`: the kernel releases the GIL);
+    ``steps[g]`` (the group's step count) is advanced. Groups write disjoint lanes of
+    the shared arrays."""
     R.check_codes(code, ncode, raw_kind)
-    kernels(code, ncode).groups(
-        bounds, active, code, widths, steps, n_steps, S, RS, table, cross, ticks, nc, nt
-    )
+    lanes = kernels(code, ncode).lanes
+
+    def one(g: int) -> None:
+        steps[g] += lanes(
+            code, widths, bounds[g], bounds[g + 1], steps[g], n_steps, S, RS, table, cross,
+            ticks, nc, nt,
+        )  # fmt: skip
+
+    on_threads(one, [g for g in range(len(bounds) - 1) if active[g]])

@@ -39,7 +39,6 @@ raw numbers ``raw[lane, step]``; records ``cross[lane, cap, C_COLS]`` and
 from __future__ import annotations
 
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numba import njit
@@ -48,6 +47,7 @@ from ..model import escapements as E
 from . import rules as R
 from .kernel_events import dissipation, rk4_stages, step_events
 from .lanes import WIDTH
+from .threads import on_threads
 from .vecmath import SIN_SMALL_MAX, bits_of, prefer_wide_vectors, sin_lane, sin_small
 
 #: steps a chunk takes before the next chunk's turn (at most; fewer when a record
@@ -273,21 +273,6 @@ def _kernel(code: int) -> Callable:
     return k
 
 
-#: the threads that run the groups, and how many there are
-_POOL: tuple[ThreadPoolExecutor, int] | None = None
-
-
-def _pool(n: int) -> ThreadPoolExecutor:
-    """At least ``n`` threads to run the groups on (the kernel releases the GIL), made
-    on first use and again if more are wanted."""
-    global _POOL
-    if _POOL is None or _POOL[1] < n:
-        if _POOL is not None:
-            _POOL[0].shutdown()
-        _POOL = (ThreadPoolExecutor(max_workers=n), n)
-    return _POOL[0]
-
-
 def integrate_groups(
     bounds, active, code, widths, steps, cols, n_raw, S, raw, ncode, table, cross, ticks, nc, nt
 ) -> None:
@@ -300,9 +285,8 @@ def integrate_groups(
     for the gas). A group stops early once some lane's record buffer is nearly full
     (the caller empties the buffers, resetting ``nc``/``nt``, and calls again).
 
-    The groups run on Python threads, each in the compiled kernel without the GIL
-    (numba's parallel front end would add 10 s to each escapement's compilation).
-    Groups write disjoint lanes of the shared arrays.
+    The groups run on threads (:mod:`horolab.engine.threads`), each in the compiled
+    kernel without the GIL; they write disjoint lanes of the shared arrays.
     """
     R.check_codes(code, ncode)
     kernel = _kernel(int(code))
@@ -316,13 +300,3 @@ def integrate_groups(
         cols[g] += d
 
     on_threads(one, [g for g in range(len(bounds) - 1) if active[g]])
-
-
-def on_threads(fn: Callable[[int], None], items: list[int]) -> None:
-    """``fn(item)`` for every item, each on a thread of its own (in this thread if there
-    is one): for work in compiled code that releases the GIL, as the groups' kernels
-    and the drawing of their raw numbers."""
-    if len(items) == 1:
-        fn(items[0])
-    elif items:
-        list(_pool(len(items)).map(fn, items))
