@@ -428,7 +428,7 @@ def event_lanes_section() -> dict:
     notes = (
         f"{m} clocks (Q = 4000, torques 0.1-1 Ncm, α_r = 0.05 rad, Δt = 5 ms, white noise of "
         f"intensity σ²·20 µs with σ = 0.1 Ncm), {periods} periods each from the limit cycle; "
-        "each run includes its set-up and the raw numbers' drawing (on one thread). The "
+        "each run includes its set-up and the raw numbers' drawing (on the groups' threads). The "
         "clock-steps counted are those each clock needs (to its last recorded crossing). "
         f"Compiling the relay's lane kernel (fresh cache, one process apart): {jit:.1f} s, "
         "not included; each escapement code has one, made on first use. Results of the lane "
