@@ -42,6 +42,8 @@ from .threads import on_threads
 
 #: Most raw noise values held at once by an ensemble (16 MB of float64).
 MAX_BLOCK_VALUES = 1 << 21
+#: the fields of a clock's ``st`` that both lane kernels' state rows hold, in their order
+_STATE_FIELDS = [K.ALPHA, K.OMEGA, K.RELAY, K.SIN, K.E_IN, K.E_DISS, K.E_NOISE, K.A_MAX, K.A_MIN]
 
 
 @njit(cache=True, nogil=True)
@@ -253,12 +255,11 @@ def pack_lanes(
     V = S.reshape(n_chunks, L.ROWS, w)
     VR = RS.reshape(n_chunks, L.RS_WORDS, w)
     table = np.zeros(1)
-    fields = (K.ALPHA, K.OMEGA, K.RELAY, K.SIN, K.E_IN, K.E_DISS, K.E_NOISE, K.A_MAX, K.A_MIN)
     for i, cl in enumerate(clocks):
         k, c, inv_i, gamma, dt, esc, kn = kernel_args(cl)
         st, _ = initial_state(cl, amplitudes_rad[i])
         ch, j = divmod(int(lanes[i]), w)
-        V[ch, list(L.STATE_ROWS), j] = st[list(fields)]
+        V[ch, list(L.STATE_ROWS), j] = st[_STATE_FIELDS]
         V[ch, L.R_MARK, j] = st[K.ALPHA]
         damp = 1.0 / (1.0 + c * 0.5 * dt)
         # torques per unit inertia: the escapement's p0, and the noise's scale and mean
@@ -294,6 +295,16 @@ class _Records:
         if len(ticks):
             self.ticks[i].append(ticks.copy())
 
+    def take_lanes(self, idx, lane, need, limit_s, cross, ticks, nc, nt) -> None:
+        """The new records of clocks ``idx`` from their lanes' buffers (crossings before
+        each clock's time limit), and every buffer emptied (``nc``, ``nt`` reset)."""
+        for i in idx:
+            q = lane[i]
+            rows = cross[q, : nc[q]]
+            self.add(i, need[i], rows[rows[:, K.C_TIME] < limit_s[i]], ticks[q, : nt[q]])
+        nc[:] = 0
+        nt[:] = 0
+
 
 def _run_lanes(
     clocks: list[Clock],
@@ -328,6 +339,7 @@ def _run_lanes(
     nc = np.zeros(lanes, dtype=np.int64)
     nt = np.zeros(lanes, dtype=np.int64)
     dts = np.array([cl.integration.dt_s for cl in clocks])
+    limit_s = max_steps * dts
     rec = _Records(m, progress)
     active = np.ones(m, dtype=np.bool_)
     period_steps = _period_steps(clocks, a0)
@@ -344,16 +356,8 @@ def _run_lanes(
             steps[0] += L.integrate_lanes(*args, 0, n_chunks, steps[0], n_steps, *tail)
         else:
             L.integrate_groups(bounds, g_active, *args, steps, n_steps, *tail)
-        for i in np.flatnonzero(active):
-            q = lane[i]
-            n_i, t_i = int(nc[q]), int(nt[q])
-            limit_s = max_steps[i] * dts[i]
-            rows = cross[q, :n_i]
-            rec.add(i, need[i], rows[rows[:, K.C_TIME] < limit_s], ticks[q, :t_i])
-            if rec.n_cross[i] >= need[i] or steps[group_of[i]] >= max_steps[i]:
-                active[i] = False
-        nc[:] = 0
-        nt[:] = 0
+        rec.take_lanes(np.flatnonzero(active), lane, need, limit_s, cross, ticks, nc, nt)
+        active &= (rec.n_cross < need) & (steps[group_of] < max_steps)
     return [
         _raw_run(rec.cross[i], rec.ticks[i], need[i], rec.n_cross[i], max_steps[i], dts[i], a0[i])
         for i in range(m)
@@ -444,12 +448,11 @@ def pack_event_lanes(
     n_chunks = int(lanes.max()) // w + 1
     S = _aligned_zeros(n_chunks * LE.ROWS * w, np.float64)
     V = S.reshape(n_chunks, LE.ROWS, w)
-    fields = [K.ALPHA, K.OMEGA, K.RELAY, K.SIN, K.E_IN, K.E_DISS, K.E_NOISE, K.A_MAX, K.A_MIN]
     for i, cl in enumerate(clocks):
         k, c, inv_i, gamma, dt, esc, kn = kernel_args(cl)
         st, _ = initial_state(cl, amplitudes_rad[i])
         ch, j = divmod(int(lanes[i]), w)
-        V[ch, list(LE.STATE_ROWS), j] = st[fields]
+        V[ch, list(LE.STATE_ROWS), j] = st[_STATE_FIELDS]
         V[ch, list(LE.PARAM_ROWS), j] = (k, c, inv_i, gamma, dt, *esc[1:4], *kn.params[:5])
     return S
 
@@ -512,12 +515,7 @@ def _run_event_lanes(
                 bounds, busy, code, widths, steps, cols, n_raw, S, raw, kn0.code, kn0.table,
                 cross, ticks, nc, nt,
             )  # fmt: skip
-            for i in np.flatnonzero(active):
-                q = lane[i]
-                rows = cross[q, : nc[q]]
-                rec.add(i, need[i], rows[rows[:, K.C_TIME] < limit_s[i]], ticks[q, : nt[q]])
-            nc[:] = 0
-            nt[:] = 0
+            rec.take_lanes(np.flatnonzero(active), lane, need, limit_s, cross, ticks, nc, nt)
             busy &= cols < n_raw
         active &= (rec.n_cross < need) & (steps[group_of] < max_steps)
     return [
