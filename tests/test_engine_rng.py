@@ -16,7 +16,7 @@ from numba import njit
 from scipy import stats
 
 from horolab.engine import ziggurat as Z
-from horolab.engine.rng import fill_raw, next_word, seed_state
+from horolab.engine.rng import fill_raw, next_word, seed_state, unit
 from horolab.engine.vecmath import (
     exp_neg,
     prefer_wide_vectors,
@@ -123,6 +123,36 @@ def test_xoshiro_matches_the_published_algorithm():
     state = seed_state(np.random.default_rng(7))
     got = [int(w) for w in _words(state, 2000)]
     assert got == _xoshiro_python([int(x) for x in state], 2000)
+
+
+@njit(cache=True)
+def _converted(words):
+    """(unit, its definition; the ziggurat's signed top bits, theirs) for each word."""
+    out = np.empty((words.size, 4))
+    for i in range(words.size):
+        w = words[i]
+        out[i, 0] = unit(w)
+        out[i, 1] = float(np.int64(w >> np.uint64(11))) * 2.0**-53
+        out[i, 2] = Z._signed_top(w)
+        out[i, 3] = float(np.int64(w) >> np.int64(Z.ZIG_BITS))
+    return out
+
+
+def test_word_conversions_are_exact():
+    """unit() and the ziggurat's x take no integer-to-float conversion (AVX2 has none
+    for 64-bit lanes); their bit tricks give the conversion's very doubles, edges
+    included (0, all ones, each sign, each side of 2³²)."""
+    edges = [0, 1, 2**11 - 1, 2**11, 2**12, 2**32 - 1, 2**32, 2**63 - 1, 2**63, 2**64 - 1]
+    words = np.concatenate(
+        [
+            np.array(edges, dtype=np.uint64),
+            _words(seed_state(np.random.default_rng(3)), 1 << 18),
+        ]
+    )
+    got = _converted(words)
+    assert np.array_equal(got[:, 0].view(np.int64), got[:, 1].view(np.int64))
+    assert np.array_equal(got[:, 2].view(np.int64), got[:, 3].view(np.int64))
+    assert got[:, 0].min() == 0.0 and got[:, 0].max() < 1.0
 
 
 def test_seed_state_is_reproducible_and_distinct():

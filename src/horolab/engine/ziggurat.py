@@ -119,6 +119,19 @@ _MASK = np.uint64(ZIG_LAYERS - 1)
 _SHIFT = np.int64(ZIG_BITS)
 _HI64 = np.int64(_HI)
 _I32 = np.int64(32)
+_SIGN = np.uint64(1 << 63)
+_USHIFT = np.uint64(ZIG_BITS)
+_EXP52 = np.uint64(0x4330000000000000)
+_MAGIC = 1.5 * 2.0**52
+
+
+@njit(**_FLAGS)
+def _signed_top(w):
+    """float(int64(w) >> ZIG_BITS), exactly, without an integer-to-float conversion
+    (AVX2 has none for 64-bit lanes, so the compiler would convert lane by lane):
+    the 52-bit value plus 2⁵¹, below the exponent bits of 2⁵², is 2⁵² + 2⁵¹ + v as a
+    double, and the subtraction of 1.5·2⁵² is exact."""
+    return float_of(np.int64(((w ^ _SIGN) >> _USHIFT) | _EXP52)) - _MAGIC
 
 
 @njit(**_FLAGS)
@@ -126,7 +139,7 @@ def _point(w):
     """(box, x = u·X_box, inner width W_box) of a word: one table entry."""
     i = np.int64(w & _MASK)
     e = ZIG_T[i]
-    x = float(np.int64(w) >> _SHIFT) * float_of(e & _HI64)
+    x = _signed_top(w) * float_of(e & _HI64)
     return i, x, float_of(e << _I32)
 
 
