@@ -95,8 +95,10 @@ from .vecmath import SIN_SMALL_MAX, bits_of, fma, prefer_wide_vectors, sin_lane,
 
 #: lanes per vector instruction at the widest (AVX-512, doubles)
 VECTOR = 8
-#: lanes per chunk (a multiple of VECTOR)
-WIDTH = 32
+#: lanes per chunk (a multiple of VECTOR): 64 lanes' rows (17 KB) stay in a 32 KB L1
+#: cache, and each vector loop runs 16 iterations per call on AVX2 (32 lanes: its fixed
+#: cost per call took a quarter of the time of a step)
+WIDTH = 64
 #: steps a chunk takes before the next chunk's turn (at most; fewer when a record
 #: buffer is nearly full)
 BLOCK = 256

@@ -65,7 +65,8 @@ class SweepResult:
         return arrow_table(self._rows, self.metadata)
 
 
-#: Most points in one task: two chunks of the lane kernel.
+#: Most points in one task: a chunk of the lane kernel (spread over the threads, two
+#: chunks of 32 lanes on two cores).
 MAX_BATCH = 64
 
 
