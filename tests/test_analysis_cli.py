@@ -157,3 +157,33 @@ def test_short_records_say_how_much_each_part_needs():
     assert rep.box_counting is not None and rep.stability is not None
     d = json.loads(to_json(rep.to_dict()))
     assert d["hurst_dfa"] is None and d["periods"] == 30
+
+
+@pytest.mark.parametrize("n", [30, 60_000])
+def test_two_threads_give_the_report_of_one(n, monkeypatch):
+    """The sections computed on two threads (long series) give the very report of one
+    thread, skips in the order of SECTIONS; 30 periods (several skips) are forced onto
+    two threads, with the histogram slowed so that the other thread, from the end,
+    computes (and skips) first."""
+    import dataclasses
+    import time
+
+    import horolab.analysis.report as R
+
+    p = 2.0 + 1e-5 * np.random.default_rng(4).standard_normal(n)
+    if n < R.THREADED_FROM:
+        monkeypatch.setattr(R, "THREADED_FROM", 1)
+        first = R._BY_NAME["histogram"]  # nothing depends on it
+
+        def slow(i, s, compute=first.compute):
+            time.sleep(0.3)
+            return compute(i, s)
+
+        monkeypatch.setitem(R._BY_NAME, first.name, dataclasses.replace(first, compute=slow))
+    both = analyze_periods(p, n_surrogates=4)
+    monkeypatch.setattr(R, "THREADED_FROM", 10**12)
+    one = analyze_periods(p, n_surrogates=4)
+    assert to_json(both.to_dict()) == to_json(one.to_dict())
+    order = [sec.name for sec in R.SECTIONS if sec.name in one.skipped]
+    assert list(both.skipped) == list(one.skipped) == order
+    assert len(one.skipped) >= (3 if n == 30 else 1)  # (entropy needs a simulated run)

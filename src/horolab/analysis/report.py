@@ -7,7 +7,10 @@ report says, in ``skipped``, how much it needs; the rest is still computed.
 from __future__ import annotations
 
 import math
+import os
+import threading
 from collections.abc import Callable, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
@@ -263,6 +266,11 @@ def analyze_periods(
         Surrogate fGn series for the Hurst uncertainties (0 to skip).
     source : mapping, optional
         Where the data came from, copied into the report.
+
+    Notes
+    -----
+    From ``THREADED_FROM`` (50,000) periods on, the sections are computed on two threads
+    where the machine has two cores; the report is the same as on one.
     """
     p = period_series("periods_s", periods_s, min_count=1)
     if p.size < MIN_PERIODS:
@@ -293,13 +301,14 @@ def analyze_periods(
         seed=seed,
     )
     sections = _Sections(inputs)
-    for sec in SECTIONS:
-        sections[sec.name]
+    _compute_all(sections)
     report = AnalysisReport(
         n_periods=int(p.size),
         reference_period_s=t_ref,
         **sections.values,
-        skipped=sections.skipped,
+        skipped={
+            sec.name: sections.skipped[sec.name] for sec in SECTIONS if sec.name in sections.skipped
+        },
         source=dict(source or {}),
     )
     if summary:
@@ -341,18 +350,45 @@ class _Sections:
         self.inputs = inputs
         self.values: dict[str, Any] = {}
         self.skipped: dict[str, str] = {}
+        # one lock per section: two threads may ask for it (:func:`_compute_all`); the
+        # sections' dependencies have no cycle, so a thread waits only for a section that
+        # does not wait for it
+        self._locks = {name: threading.Lock() for name in _BY_NAME}
 
     def __getitem__(self, name: str) -> Any:
-        if name not in self.values:
-            sec = _BY_NAME[name]
-            try:
-                self.values[name] = sec.compute(self.inputs, self)
-            except HorolabError as exc:
-                if not sec.may_skip:
-                    raise
-                self.skipped[name] = str(exc)
-                self.values[name] = None
+        with self._locks[name]:
+            if name not in self.values:
+                sec = _BY_NAME[name]
+                try:
+                    self.values[name] = sec.compute(self.inputs, self)
+                except HorolabError as exc:
+                    if not sec.may_skip:
+                        raise
+                    self.skipped[name] = str(exc)
+                    self.values[name] = None
         return self.values[name]
+
+
+#: periods from which the sections are computed on two threads (below, one is quicker)
+THREADED_FROM = 50_000
+
+
+def _compute_all(sections: _Sections) -> None:
+    """Every section: on two threads for a long series on a machine with two cores or
+    more, one taking SECTIONS in order and the other from the end, each section computed
+    once by whichever comes first (the heavy ones, box counting, DFA, R/S, surrogates and
+    ADEV, run in numba kernels and numpy routines that release the GIL). Each section
+    draws from its own seed, so the results do not depend on the order."""
+    names = [sec.name for sec in SECTIONS]
+    if sections.inputs.p.size < THREADED_FROM or (os.cpu_count() or 1) < 2:
+        for name in names:
+            sections[name]
+        return
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        other = pool.submit(lambda: [sections[name] for name in reversed(names)])
+        for name in names:
+            sections[name]
+        other.result()
 
 
 def _check_options(
