@@ -101,6 +101,40 @@ def _kernel_only(clock, m: int, steps: int, repeats: int = 5) -> float:
 ENSEMBLE_SIZES = (4, 8, 16, 32, 64, 128, 256)
 
 
+#: the end-to-end sweep of the ensemble section (the fig5 preset: 20 transient periods)
+SWEEP_100 = (
+    "horolab sweep --preset fig5 --grid escapement.torque_Nm=0.002:0.006:64 --periods 100 "
+    "--seed 1 --json"
+).split()
+
+
+def _sweep_end_to_end() -> tuple[float, float]:
+    """Wall seconds of the whole ``horolab sweep`` process of SWEEP_100 (best of two,
+    after a warm-up run) and the clock-steps its points need."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    from bench_startup import _env
+
+    argv = [sys.executable, "-m", "horolab", *SWEEP_100[1:]]
+    best, out = math.inf, ""
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(3):
+            t0 = time.perf_counter()
+            done = subprocess.run(
+                argv, env=_env(), cwd=tmp, check=True, capture_output=True, text=True
+            )
+            if i:
+                best = min(best, time.perf_counter() - t0)
+            out = done.stdout
+    clock = fig5()
+    per = clock.integration.transient_periods + 100
+    steps = sum(r["mean_period_s"] * per / clock.integration.dt_s for r in json.loads(out)["runs"])
+    return best, steps
+
+
 def ensemble_section() -> dict:
     clock = fig5()
     p = clock.pendulum
@@ -179,14 +213,25 @@ def ensemble_section() -> dict:
         rows.append(
             row(f"simulate_ensemble(), torques 0.1–1 Ncm, {periods} periods", m, wall / steps * 1e9)
         )
+    wall, steps = _sweep_end_to_end()
+    rows.append(
+        row(
+            "horolab sweep, 64 torques × 100 periods: whole process, set-up included",
+            64,
+            wall / steps * 1e9,
+        )
+    )
     notes = (
         f"JIT (or cache load): naive loop {jit_naive:.2f} s, ensemble kernel {jit_ens:.2f} s, not "
         f"included. {cores} cores; per core = wall × {cores}, except in the one-thread rows "
         "(their wall time is one core's). The ensemble rows count only "
         "the steps each clock needs (up to its last recorded crossing): the steps its lanes "
         "take past that, waiting for the slowest clock, and the set-up (amplitudes, the "
-        "period tables) are in the wall time. Target (issue 7): ≤ 3 ns per clock-step per "
-        "core, ≥ 20× the naive loop."
+        "period tables) are in the wall time. The sweep row is the command "
+        f"`{' '.join(SWEEP_100)}` as a user runs it (best of two after a first, warm, run; "
+        "process start, imports, limit-cycle searches and output included), its clock-steps "
+        "counted as (100 + 20 transient) periods of each point at its mean period. Target "
+        "(issue 7): ≤ 3 ns per clock-step per core, ≥ 20× the naive loop."
     )
     return {
         "title": "Ensemble kernel vs naive scalar loop (fixed 20 µs scheme, noise included)",

@@ -50,7 +50,11 @@ def vector_width() -> str:
 
 
 def _env(src: Path = SRC, **extra: str) -> dict[str, str]:
+    """The environment of a timed process: this tree's sources, and Python's default of
+    caching their bytecode (a shell that sets PYTHONDONTWRITEBYTECODE would have every
+    run compile horolab's modules from source, which a user's Python does once)."""
     env = dict(os.environ, PYTHONPATH=str(src), **extra)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
 
 
