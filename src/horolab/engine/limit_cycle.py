@@ -8,9 +8,10 @@ while the secant method on P(A) − A needs a handful of one-period runs. They u
 
 The one-period runs call the event kernel directly (no :func:`horolab.simulate` per
 secant step), and an ensemble's clocks search together: each secant step is one
-kernel call for every clock still searching, the secant update one array operation.
-Each clock's iterates are the ones it would have alone (the kernel runs the clocks
-one by one, and the update is the same IEEE arithmetic per clock).
+kernel call per thread for the clocks still searching (split evenly over the threads),
+the secant update one array operation. Each clock's iterates are the ones it would have
+alone (the kernel runs the clocks one by one, and the update is the same IEEE
+arithmetic per clock).
 """
 
 from __future__ import annotations
@@ -19,11 +20,13 @@ import dataclasses
 import math
 from collections.abc import Sequence
 
+import numba
 import numpy as np
 
 from ..model import Clock, NoNoise
 from . import kernel as K
 from .driver import expected_duration_s, initial_state, kernel_args
+from .threads import on_threads
 
 #: step of the one-period runs, s
 RETURN_MAP_DT_S = 1e-3
@@ -61,7 +64,7 @@ def return_maps(
     -------
     float64[len(clocks)], rad.
     """
-    from .ensemble import _events_each, event_pars
+    from .ensemble import event_pars
 
     m = len(clocks)
     probes = [_probe(c, dt_s) for c in clocks]
@@ -83,10 +86,11 @@ def return_maps(
     ticks = np.empty((m, 64, 2))
     raw = np.zeros((m, _BLOCK))
     active = np.ones(m, dtype=np.bool_)
+    parts = np.array_split(np.arange(m), max(1, min(m, numba.get_num_threads())))
     while active.any():
         n_raw = np.where(active, np.minimum(_BLOCK, max_steps - ist[:, K.STEP]), 0)
         offset = np.zeros(m, dtype=np.int64)
-        _events_each(active, offset, n_raw, raw, (st, ist), pars, noise, (cross, ticks))
+        _on_threads(parts, active, offset, n_raw, raw, (st, ist), pars, noise, (cross, ticks))
         ist[:, K.NTICK] = 0  # the ticks are not needed
         active &= (ist[:, K.NCROSS] < 2) & (ist[:, K.STEP] < max_steps)
     out = np.full(m, np.nan)
@@ -94,6 +98,21 @@ def return_maps(
     ok = done & (cross[:, 1, K.C_TIME] < max_steps * dt)
     out[ok] = cross[ok, 1, K.C_AMAX]
     return out
+
+
+def _on_threads(parts, active, *args) -> None:
+    """:func:`~horolab.engine.ensemble._events_each` for the active clocks of each part
+    (index arrays), each part on a thread of its own: the kernel releases the GIL, and
+    the parts write disjoint rows; a clock's run does not depend on its part."""
+    from .ensemble import _events_each
+
+    masks = []
+    for part in parts:
+        mine = np.zeros_like(active)
+        mine[part] = active[part]
+        if mine.any():
+            masks.append(mine)
+    on_threads(lambda g: _events_each(masks[g], *args), list(range(len(masks))))
 
 
 def return_map(clock: Clock, amplitude_rad: float, dt_s: float = RETURN_MAP_DT_S) -> float:
