@@ -16,6 +16,7 @@ import pytest
 from horolab import (
     ChronometerEscapement,
     Clock,
+    DeadbeatEscapement,
     GrasshopperEscapement,
     Integration,
     NoEscapement,
@@ -160,6 +161,44 @@ def test_dissipation_per_cycle_is_the_quadrature_of_the_orbit(amplitude):
         assert p.dissipation_per_cycle_J(amplitude) == pytest.approx(
             harmonic * (1 - 5 * amplitude**2 / 96), rel=amplitude**4
         )
+
+
+@pytest.mark.parametrize("q", [50.0, 1000.0, 20000.0])
+def test_constant_work_amplitude_is_the_root_of_the_energy_balance(q):
+    """The relay's and the chronometer's work per period is constant above threshold:
+    their steady amplitude comes from the fixed point m = c/ρ(m) of the dissipation
+    (no root finder). It equals scipy's brentq root of W(A) − D(A) to brentq's own
+    tolerance, over torques from a swing at threshold to one beyond π/2 (where the
+    fixed point declines and brentq answers, None included past the top)."""
+    from scipy.optimize import brentq
+
+    from horolab.model.clock import steady_amplitude_rad
+
+    p = Pendulum(length_m=0.5, quality_factor=q)
+    fast = 0
+    for torque in np.geomspace(1e-6, 0.5, 60).tolist():
+        for esc in (GrasshopperEscapement(torque, 0.05), ChronometerEscapement(torque, 0.05)):
+            lo, hi = 0.05 * (1 + 1e-9), math.pi * (1 - 1e-9)
+
+            def balance(a, esc=esc):
+                return esc.energy_per_cycle_J(a) - p.dissipation_per_cycle_J(a)
+
+            root = None
+            if balance(lo) > 0 and balance(hi) <= 0:
+                root = brentq(balance, lo, hi, xtol=1e-14, rtol=1e-13)
+            got = steady_amplitude_rad(p, esc)
+            a = p.amplitude_dissipating_rad(esc.work_above_threshold_J())
+            fast += a is not None and a > lo
+            if root is None:
+                assert got is None
+            else:
+                assert got == pytest.approx(root, rel=2e-13, abs=2e-14)
+                # the fixed point serves every swing below π/2
+                assert (a is not None) == (root <= 0.5 * math.pi)
+    assert fast >= 20
+    # an amplitude-dependent work has no fixed point: brentq alone
+    assert DeadbeatEscapement(0.01, 0.1).work_above_threshold_J() is None
+    assert GrasshopperEscapement(0.01, 0.05, form="paper").work_above_threshold_J() is None
 
 
 def test_steady_amplitude_large_amplitude_energy_balance():

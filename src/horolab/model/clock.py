@@ -132,14 +132,23 @@ def steady_amplitude_rad(pendulum: Pendulum, escapement: Escapement) -> float | 
     """Amplitude where escapement work per cycle equals damping loss, or None if none.
 
     Cached: the models are frozen, and a run asks for it at its start and in its summary.
+    An escapement whose work per period is the same at every amplitude above its
+    threshold (the grasshopper's relay, the chronometer) has its amplitude from the
+    pendulum's dissipation alone (:meth:`Pendulum.amplitude_dissipating_rad`) where that
+    lies above the threshold and below π/2; any other case goes to scipy's ``brentq``.
     """
+    lo = max(escapement.threshold_amplitude_rad(), 1e-9) * (1 + 1e-9)
+    hi = math.pi * (1 - 1e-9)
+    work = escapement.work_above_threshold_J()
+    if work is not None:
+        a = pendulum.amplitude_dissipating_rad(work)
+        if a is not None and a > lo:
+            return a
     from scipy.optimize import brentq
 
     def balance(a: float) -> float:
         return escapement.energy_per_cycle_J(a) - pendulum.dissipation_per_cycle_J(a)
 
-    lo = max(escapement.threshold_amplitude_rad(), 1e-9) * (1 + 1e-9)
-    hi = math.pi * (1 - 1e-9)
     if lo >= hi or balance(lo) <= 0:
         return None
     if balance(hi) > 0:

@@ -67,6 +67,11 @@ class Escapement:
         """The amplitude below which the escapement does not advance (the clock stops counting)."""
         return 0.0
 
+    def work_above_threshold_J(self) -> float | None:
+        """The work per period where it is the same at every amplitude above the
+        threshold, J; None where it depends on the amplitude."""
+        return None
+
     def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
         """The escapement's first-order change of the period at amplitude A (Airy), s.
 
@@ -158,6 +163,9 @@ class GrasshopperEscapement(Escapement):
     def threshold_amplitude_rad(self) -> float:
         return float(self.alpha_r_rad)
 
+    def work_above_threshold_J(self) -> float | None:
+        return self.energy_per_cycle_J(math.inf) if self.form == "driving" else None
+
     def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
         # Above α_r the torque is −M_F0 on θ ∈ (−β, π − β) and +M_F0 on (π − β, 2π − β),
         # cos β = α_r/A: ∮ M cos θ dθ = −4 M_F0 sin β (the relay stiffens the pendulum,
@@ -215,6 +223,9 @@ class ChronometerEscapement(Escapement):
 
     def threshold_amplitude_rad(self) -> float:
         return float(self.half_width_rad)
+
+    def work_above_threshold_J(self) -> float | None:
+        return self.energy_per_cycle_J(math.inf)
 
     def escapement_error_s(self, pendulum: Pendulum, amplitude_rad: float) -> float:
         # the impulse is centred on α = 0 and along the motion: in phase with the

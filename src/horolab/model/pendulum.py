@@ -45,6 +45,15 @@ _ACTION_SERIES = (
 )
 
 
+#: most iterations of :meth:`Pendulum.amplitude_dissipating_rad` (it needs about ten),
+#: and the step in m below which it stops: the action ratio is good to a few 1e-14
+#: above m = 0.01, where E − m1·K cancels to about πm/8 (the iterates then settle into
+#: a cycle of that size), so as ``brentq``'s relative tolerance in
+#: :func:`~horolab.model.clock.steady_amplitude_rad`
+_FIXED_POINT_STEPS = 60
+_FIXED_POINT_RTOL = 1e-13
+
+
 def _action_ratio(m: float, m1: float) -> float:
     """(E(m) − m1 K(m)) / (π m / 4), m1 = 1 − m given apart (K diverges at m = 1, where
     m1 K → 0): 1 at m → 0, the harmonic oscillator."""
@@ -141,6 +150,35 @@ class Pendulum:
             A, rad.
         """
         return self.gravity_torque_Nm * (1.0 - math.cos(amplitude_rad))
+
+    def amplitude_dissipating_rad(self, energy_J: float) -> float | None:
+        """The amplitude A ≤ π/2 whose undamped cycle dissipates ``energy_J``, rad; None
+        where it is beyond π/2 (or the energy is not positive).
+
+        With m = sin²(A/2), :meth:`dissipation_per_cycle_J` is 4π γ ω0 m ρ(m), where the
+        action ratio ρ grows from 1 by m/8 + …; so m = c / ρ(m), c = E / (4π γ ω0), is a
+        fixed point that the iteration m ← c / ρ(m) reaches in a few steps from m = c
+        (it contracts by m ρ′/ρ < 0.1 for m ≤ ½), to 1e-13 in m, as scipy's ``brentq``
+        in :func:`~horolab.model.clock.steady_amplitude_rad`.
+
+        Parameters
+        ----------
+        energy_J : float
+            Energy per cycle, J.
+        """
+        c = energy_J / (4.0 * math.pi * self.damping_Nms * self.omega0)
+        if not 0.0 < c < 1.0:  # (ρ ≥ 1: the fixed point is below c)
+            return None
+        m = c
+        for _ in range(_FIXED_POINT_STEPS):
+            new = c / _action_ratio(m, 1.0 - m)
+            if abs(new - m) <= _FIXED_POINT_RTOL * new:
+                m = new
+                break
+            m = new
+        else:
+            return None
+        return 2.0 * math.asin(math.sqrt(m)) if m <= 0.5 else None
 
     def dissipation_per_cycle_J(self, amplitude_rad: float) -> float:
         """Energy lost to damping in one undamped cycle of amplitude A, J.
