@@ -61,6 +61,19 @@ def float_of(typingctx, x):
     return sig, codegen
 
 
+#: the bits of 2⁵²: OR-ed onto an unsigned integer below 2⁵², the bits of 2⁵² + u
+EXP52_BITS = np.uint64(0x4330000000000000)
+
+
+@njit(**_FLAGS)
+def biased_float(u):
+    """2⁵² + u as a double, exactly, for an unsigned integer u < 2⁵²: the bits of 2⁵²
+    with u in the mantissa. Subtracting a constant then gives u's value, without an
+    integer-to-float conversion (AVX2 has none for 64-bit lanes, so the compiler would
+    convert lane by lane)."""
+    return float_of(np.int64(u | EXP52_BITS))
+
+
 @intrinsic
 def fma(typingctx, a, b, c):
     """a·b + c with one rounding (LLVM's fma intrinsic; one instruction, SIMD-able)."""

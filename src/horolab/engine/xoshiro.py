@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .vecmath import float_of, fma
+from .vecmath import biased_float, fma
 
 #: words of generator state per clock
 STATE_WORDS = 4
@@ -24,7 +24,6 @@ _U45 = np.uint64(45)
 _U19 = np.uint64(19)
 _U32 = np.uint64(32)
 _LOW21 = np.uint64((1 << 21) - 1)
-_EXP52 = np.uint64(0x4330000000000000)  # the bits of 2⁵²
 TWO_52 = 2.0**52
 TWO_21 = 2.0**21
 
@@ -59,9 +58,8 @@ def unit(w):
     """The uniform in [0, 1) of a word: its top 53 bits × 2⁻⁵³.
 
     The 53-bit integer is converted exactly in two parts of 32 and 21 bits, each by
-    the exponent bits of 2⁵² (AVX2 has no 64-bit integer-to-float instruction, so
-    ``float`` would convert lane by lane); the fused multiply-add of the parts is
+    :func:`~horolab.engine.vecmath.biased_float`; the fused multiply-add of the parts is
     exact, the integer being below 2⁵³."""
-    hi = float_of(np.int64((w >> _U32) | _EXP52)) - TWO_52
-    lo = float_of(np.int64(((w >> _U11) & _LOW21) | _EXP52)) - TWO_52
+    hi = biased_float(w >> _U32) - TWO_52
+    lo = biased_float((w >> _U11) & _LOW21) - TWO_52
     return fma(hi, TWO_21, lo) * TWO_M53

@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 from scipy.special import erfc
 
-from .vecmath import float_of
+from .vecmath import biased_float, float_of
 from .xoshiro import next_word, unit
 
 #: bits of a word that pick the box, and the boxes
@@ -116,22 +116,20 @@ ZIG_X, ZIG_W, ZIG_F, ZIG_AREA, ZIG_T = ziggurat_tables(ZIG_LAYERS, ZIG_R)
 ZIG_TAIL_BOX = (ZIG_X[0] - ZIG_R) * ZIG_F[1]
 ZIG_TAIL = tail_area(ZIG_R)
 _MASK = np.uint64(ZIG_LAYERS - 1)
-_SHIFT = np.int64(ZIG_BITS)
 _HI64 = np.int64(_HI)
 _I32 = np.int64(32)
 _SIGN = np.uint64(1 << 63)
-_USHIFT = np.uint64(ZIG_BITS)
-_EXP52 = np.uint64(0x4330000000000000)
+_SHIFT = np.uint64(ZIG_BITS)
 _MAGIC = 1.5 * 2.0**52
 
 
 @njit(**_FLAGS)
 def _signed_top(w):
-    """float(int64(w) >> ZIG_BITS), exactly, without an integer-to-float conversion
-    (AVX2 has none for 64-bit lanes, so the compiler would convert lane by lane):
-    the 52-bit value plus 2⁵¹, below the exponent bits of 2⁵², is 2⁵² + 2⁵¹ + v as a
-    double, and the subtraction of 1.5·2⁵² is exact."""
-    return float_of(np.int64(((w ^ _SIGN) >> _USHIFT) | _EXP52)) - _MAGIC
+    """float(int64(w) >> ZIG_BITS), exactly, without an integer-to-float conversion:
+    the signed 52-bit value v plus 2⁵¹ is the unsigned (w ^ 2⁶³) >> ZIG_BITS, which
+    :func:`~horolab.engine.vecmath.biased_float` makes 2⁵² + 2⁵¹ + v; the subtraction of
+    1.5·2⁵² is exact."""
+    return biased_float((w ^ _SIGN) >> _SHIFT) - _MAGIC
 
 
 @njit(**_FLAGS)
