@@ -20,7 +20,6 @@ import dataclasses
 import math
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 
 from ..model import Clock, NoNoise
@@ -64,7 +63,7 @@ def return_maps(
     -------
     float64[len(clocks)], rad.
     """
-    from .ensemble import event_pars
+    from .ensemble import _groups, event_pars
 
     m = len(clocks)
     probes = [_probe(c, dt_s) for c in clocks]
@@ -86,7 +85,7 @@ def return_maps(
     ticks = np.empty((m, 64, 2))
     raw = np.zeros((m, _BLOCK))
     active = np.ones(m, dtype=np.bool_)
-    parts = np.array_split(np.arange(m), max(1, min(m, numba.get_num_threads())))
+    parts = np.array_split(np.arange(m), _groups(m))
     while active.any():
         n_raw = np.where(active, np.minimum(_BLOCK, max_steps - ist[:, K.STEP]), 0)
         offset = np.zeros(m, dtype=np.int64)
