@@ -171,11 +171,9 @@ class Pendulum:
             return None
         m = c
         for _ in range(_FIXED_POINT_STEPS):
-            new = c / _action_ratio(m, 1.0 - m)
-            if abs(new - m) <= _FIXED_POINT_RTOL * new:
-                m = new
+            m, last = c / _action_ratio(m, 1.0 - m), m
+            if abs(m - last) <= _FIXED_POINT_RTOL * m:
                 break
-            m = new
         else:
             return None
         return 2.0 * math.asin(math.sqrt(m)) if m <= 0.5 else None
