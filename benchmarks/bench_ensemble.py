@@ -116,19 +116,15 @@ def _sweep_end_to_end() -> tuple[float, float]:
     import sys
     import tempfile
 
-    from bench_startup import _env
+    from bench_startup import _env, _time
 
     argv = [sys.executable, "-m", "horolab", *SWEEP_100[1:]]
-    best, out = math.inf, ""
     with tempfile.TemporaryDirectory() as tmp:
-        for i in range(3):
-            t0 = time.perf_counter()
-            done = subprocess.run(
-                argv, env=_env(), cwd=tmp, check=True, capture_output=True, text=True
-            )
-            if i:
-                best = min(best, time.perf_counter() - t0)
-            out = done.stdout
+        # the warm-up run, whose table gives the points' periods
+        out = subprocess.run(
+            argv, env=_env(), cwd=tmp, check=True, capture_output=True, text=True
+        ).stdout
+        best = _time(argv, _env(), repeats=2, cwd=tmp)
     clock = fig5()
     per = clock.integration.transient_periods + 100
     steps = sum(r["mean_period_s"] * per / clock.integration.dt_s for r in json.loads(out)["runs"])
