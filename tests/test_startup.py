@@ -36,6 +36,33 @@ def test_help_imports_no_heavy_package(argv):
     assert out.strip().splitlines()[-1] == "[]"
 
 
+def test_a_run_leaves_scipy_linalg_lazy_and_scipy_special_unimported():
+    """numba's BLAS probe finds scipy.linalg registered lazily (it runs only when used),
+    and the steady amplitude of a wide swing (m > 0.01, the action ratio's AGM branch)
+    needs no scipy.special; both still work when asked for."""
+    code = (
+        "import sys, types\n"
+        "import numpy as np\n"
+        "from horolab import Clock, GrasshopperEscapement, Integration, NoNoise, simulate\n"
+        "clock = Clock(escapement=GrasshopperEscapement(torque_Nm=0.006), noise=NoNoise(),\n"
+        "              integration=Integration(transient_periods=0))\n"
+        "assert 0.2 < clock.predicted_amplitude_rad() < 1.5\n"
+        "simulate(clock, periods=2, seed=1)\n"
+        "print('special', 'scipy.special' in sys.modules)\n"
+        "print('lazy', type(sys.modules['scipy.linalg']) is not types.ModuleType)\n"
+        "import scipy.linalg\n"
+        "assert np.allclose(scipy.linalg.solve(np.diag([2.0, 4.0]), np.ones(2)), [0.5, 0.25])\n"
+        "import numba\n"
+        "dot = numba.njit(lambda a: np.dot(a, a))\n"
+        "assert dot(np.arange(3.0)) == 5.0\n"
+        "print('ran', type(sys.modules['scipy.linalg']) is types.ModuleType)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert out[-6:] == ["special", "False", "lazy", "True", "ran", "True"]
+
+
 def test_public_api_is_still_there():
     import horolab
 
