@@ -137,6 +137,39 @@ def test_steady_amplitude_small_amplitude_formula():
     assert abs(amp / clock.predicted_amplitude_rad() - 1) < tol
 
 
+def test_action_ratio_is_good_to_an_ulp():
+    """ρ(m) = (E − m1 K)/(πm/4) by Legendre's AGM sums against the same sums in 50
+    digits (1 ulp for m ≤ ½, a few beyond), and against scipy's E and K, whose
+    difference loses digits at small m (so at 1e-13); the series below m = 0.01 meets
+    the AGM form there."""
+    from decimal import Decimal, localcontext
+
+    from scipy.special import ellipe, ellipkm1
+
+    from horolab.model.pendulum import _action_ratio
+
+    def reference(m: float) -> float:
+        with localcontext() as ctx:
+            ctx.prec = 50
+            md = Decimal(m)
+            a, b, c, total, weight = Decimal(1), (1 - md).sqrt(), md.sqrt(), Decimal(0), 1
+            for _ in range(30):
+                a, b, c = (a + b) / 2, (a * b).sqrt(), c * c / (2 * (a + b))
+                total += weight * c * c
+                weight *= 2
+            return float((1 - 2 * total / md) / a)
+
+    for m in np.linspace(0.01, 0.99, 99):
+        m = float(m)
+        r = _action_ratio(m, 1.0 - m)
+        assert r == pytest.approx(reference(m), rel=(1.2 if m <= 0.5 else 4) * 2.0**-52)
+        closed = (ellipe(m) - (1.0 - m) * ellipkm1(1.0 - m)) / (0.25 * math.pi * m)
+        assert r == pytest.approx(closed, rel=1e-13)
+    assert _action_ratio(1.0, 0.0) == 4.0 / math.pi  # E(1) = 1, m1 K → 0
+    below, above = _action_ratio(0.01 - 1e-17, 0.99), _action_ratio(0.01, 0.99)
+    assert below == pytest.approx(above, rel=1e-15)
+
+
 @pytest.mark.parametrize("amplitude", [1e-4, 0.05, 0.19, 0.21, 1.0, 2.5, 3.1])
 def test_dissipation_per_cycle_is_the_quadrature_of_the_orbit(amplitude):
     """The closed form 16γω0(E − (1 − m)K) (series below m = 0.01) against the integral

@@ -46,22 +46,35 @@ _ACTION_SERIES = (
 
 
 #: most iterations of :meth:`Pendulum.amplitude_dissipating_rad` (it needs about ten),
-#: and the step in m below which it stops: the action ratio is good to a few 1e-14
-#: above m = 0.01, where E − m1·K cancels to about πm/8 (the iterates then settle into
-#: a cycle of that size), so as ``brentq``'s relative tolerance in
-#: :func:`~horolab.model.clock.steady_amplitude_rad`
+#: and the step in m below which it stops: ``brentq``'s relative tolerance in
+#: :func:`~horolab.model.clock.steady_amplitude_rad`, which solves the other cases
 _FIXED_POINT_STEPS = 60
 _FIXED_POINT_RTOL = 1e-13
 
 
 def _action_ratio(m: float, m1: float) -> float:
     """(E(m) − m1 K(m)) / (π m / 4), m1 = 1 − m given apart (K diverges at m = 1, where
-    m1 K → 0): 1 at m → 0, the harmonic oscillator."""
+    m1 K → 0): 1 at m → 0, the harmonic oscillator.
+
+    By Legendre's AGM (a0 = 1, b0 = √m1, c0² = m; K = π/(2 a∞) and
+    E = K (1 − Σ_{n≥0} 2^(n−1) c_n²)): E − m1 K = K (m/2 − Σ_{n≥1} 2^(n−1) c_n²), each
+    c_n = c_{n−1}² / (4 a_n) formed without cancellation: the ratio is good to 1 ulp for
+    m ≤ ½ (tested against the same sums in 50 digits), where E − m1 K formed from the
+    two integrals loses digits to cancellation (both ≈ π/2); below m = 0.01 its series.
+    """
     if m < 0.01:  # the series, to m^10 (< 3e-23)
         return math.fsum(r * m**n for n, r in enumerate(_ACTION_SERIES))
-    from scipy.special import ellipe, ellipkm1
-
-    return float((ellipe(m) - m1 * ellipkm1(m1)) / (0.25 * math.pi * m))
+    if m1 <= 0.0:  # E(1) = 1, m1 K → 0
+        return 4.0 / (math.pi * m)
+    a, b, c = 1.0, math.sqrt(m1), math.sqrt(m)
+    total, weight = 0.0, 1.0
+    for _ in range(64):
+        a, b, c = 0.5 * (a + b), math.sqrt(a * b), c * c / (2.0 * (a + b))
+        total += weight * c * c
+        weight *= 2.0
+        if c <= 1e-17 * a:
+            break
+    return (1.0 - 2.0 * total / m) / a
 
 
 @dataclass(frozen=True)
