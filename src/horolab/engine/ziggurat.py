@@ -26,10 +26,10 @@ path needs a single gather. The top box reaches above f = 1; its excess is rejec
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 from numba import njit
-from scipy.special import erfc
 
 from .vecmath import biased_float, float_of
 from .xoshiro import next_word, unit
@@ -44,16 +44,30 @@ _FLAGS = {"cache": True, "nogil": True, "inline": "always", "error_model": "nump
 
 def tail_area(r: float) -> float:
     """∫_r^∞ e^(−x²/2) dx."""
-    return math.sqrt(0.5 * math.pi) * float(erfc(r / math.sqrt(2.0)))
+    return math.sqrt(0.5 * math.pi) * math.erfc(r / math.sqrt(2.0))
+
+
+_DOUBLE = struct.Struct("<d")
+_INT64 = struct.Struct("<q")
+
+
+def _bits(x: float) -> int:
+    """The bits of double x, as a signed integer."""
+    return _INT64.unpack(_DOUBLE.pack(x))[0]
+
+
+def _double(b: int) -> float:
+    """The double of bits b (a signed 64-bit integer)."""
+    return _DOUBLE.unpack(_INT64.pack(b))[0]
 
 
 def _short(x: float, up: bool) -> float:
     """x > 0 rounded up or down to a double whose bits beyond the top 32 are zero."""
-    b = int(np.float64(x).view(np.int64))
+    b = _bits(x)
     t = b & _HI
     if up and t != b:
         t += 1 << 32
-    return float(np.int64(t).view(np.float64))
+    return _double(t)
 
 
 def _width(y: float) -> float:
@@ -84,16 +98,16 @@ def _boxes(n: int, r: float):
 def ziggurat_base(n: int) -> float:
     """The base edge r for n boxes: the largest short double whose boxes still reach
     f = 1 (bisection over the short doubles; the smallest excess of the top box)."""
-    lo = int(np.float64(2.0).view(np.int64)) >> 32
-    hi = int(np.float64(8.0).view(np.int64)) >> 32
+    lo = _bits(2.0) >> 32
+    hi = _bits(8.0) >> 32
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        res = _boxes(n, float(np.int64(mid << 32).view(np.float64)))
+        res = _boxes(n, _double(mid << 32))
         if res is None or res[2][n] >= 1.0:
             lo = mid
         else:
             hi = mid
-    return float(np.int64(lo << 32).view(np.float64))
+    return _double(lo << 32)
 
 
 def ziggurat_tables(n: int, r: float):
