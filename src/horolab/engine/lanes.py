@@ -8,7 +8,7 @@ straight-line code that LLVM turns into vector instructions, and a rare third:
 1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
    word, which the noise model turns into the torque ξ; a normal is the ziggurat's
    fast path, or NaN where the word needs the slow path (0.12 % of words), which
-   then flags the step;
+   then flags the step (the words and the normals are two loops);
 2. **dynamics**: the velocity-Verlet step of :mod:`horolab.engine.kernel` (the same
    scheme; :func:`horolab.engine.vecmath.sin_small` for sin α, explicit fused
    multiply-adds, 1/(1 + cΔt/2) as a factor, selects for the escapement), the energy
@@ -248,12 +248,16 @@ def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
     noise: the ξ rows stay 0.
     """
     if raw_kind == 1:
+        # two loops: the generator's alone is all vector code (its rotations as shifts);
+        # in one loop with the table look-up, whose indices are scalars, the compiler
+        # formed each word in scalar code as well (6 % of a step, measured)
         for j in range(width):
             s0, s1, s2, s3 = _state(RS, c, j)
             w, s0, s1, s2, s3 = next_word(s0, s1, s2, s3)
             _set_state(RS, c, j, s0, s1, s2, s3)
             RS[wx(c, 4, j)] = w
-            S[ix(c, R_XI + odd, j)] = S[ix(c, R_N0, j)] * normal_fast(w)
+        for j in range(width):
+            S[ix(c, R_XI + odd, j)] = S[ix(c, R_N0, j)] * normal_fast(RS[wx(c, 4, j)])
     elif raw_kind == 2:
         # the noise code as a literal in each loop: a branch on it inside the loop
         # would keep the loop from vectorising (each code named: an unknown one has
