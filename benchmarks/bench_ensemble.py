@@ -226,8 +226,9 @@ def ensemble_section() -> dict:
         "period tables) are in the wall time. The sweep row is the command "
         f"`{' '.join(SWEEP_100)}` as a user runs it (best of two after a first, warm, run; "
         "process start, imports, limit-cycle searches and output included), its clock-steps "
-        "counted as (100 + 20 transient) periods of each point at its mean period. Target "
-        "(issue 7): ≤ 3 ns per clock-step per core, ≥ 20× the naive loop."
+        "counted as (100 + 20 transient) periods of each point at its mean period. Targets, "
+        "for AVX2 as for AVX-512: ≤ 3 ns per clock-step per core with noise (64 clocks and "
+        "more), ≥ 20× the naive loop, and the whole sweep ≥ 20× the naive loop."
     )
     return {
         "title": "Ensemble kernel vs naive scalar loop (fixed 20 µs scheme, noise included)",
