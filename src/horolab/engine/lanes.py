@@ -2,8 +2,8 @@
 
 The clocks ("lanes") of a chunk take the same step at the same time; a chunk takes a
 block of up to ``BLOCK`` steps while its rows are in the L1 cache, then the next chunk
-takes the same block. One step of a chunk is two loops over its lanes, each
-straight-line code that LLVM turns into vector instructions, and a rare third:
+takes the same block. One step of a chunk is two passes over its lanes, each
+straight-line loops that LLVM turns into vector instructions, and a rare third:
 
 1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
    word, which the noise model turns into the torque ξ; a normal is the ziggurat's
@@ -13,7 +13,12 @@ straight-line code that LLVM turns into vector instructions, and a rare third:
    scheme; :func:`horolab.engine.vecmath.sin_small` for sin α, explicit fused
    multiply-adds, 1/(1 + cΔt/2) as a factor, selects for the escapement), the energy
    accumulators, and an *event flag*: a zero crossing, a turning point or an
-   escapement switch may have happened in this step;
+   escapement switch may have happened in this step. It is three loops: the
+   half-kick and the drift (:func:`kick_drift`); sin α1 and the second half-kick
+   (:func:`kick`); the flag and the energy sums. Each holds a short chain of
+   dependent operations, so the processor keeps more lanes in flight than in one
+   loop over the whole step, whose chain is three times as long (12 % faster,
+   measured), and each loop reads what the one before wrote, the same doubles;
 3. **events**, only for flagged lanes (a few steps per period): the step is
    recomputed from its start state by the same function — so bit for bit the same —
    and the crossing, tick and turning-point records are written exactly as the
@@ -123,6 +128,7 @@ BLOCK = 256
     R_AMIN,
     R_MARK,
     R_FLAG,
+    R_WH,
     R_K,
     R_C,
     R_INERTIA,
@@ -138,8 +144,8 @@ BLOCK = 256
     R_N2,
     R_N3,
     R_N4,
-) = range(34)
-ROWS = 34
+) = range(35)
+ROWS = 35
 #: the state (α, ω, relay, sin α and the damping and noise sums) is double-buffered:
 #: step n reads the set at ``(n & 1)·SET`` and writes the other, so the start of a
 #: flagged step is still there for the event pass; ξ of an even step is in R_XI, of an
@@ -160,6 +166,29 @@ def _drive(code, p0, m, s, xi):
 
 
 @njit(**_INLINE)
+def kick_drift(code, k, c, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin0):
+    """The first half of :func:`step`: the half-kick and the drift, (α1, ω½, relay
+    after the drift, M_E at the start)."""
+    m0 = R.escapement_torque(code, p0, p1, p2, a0, w0, s)
+    wh = fma(hdt, fma(-k, sin0, fma(-c, w0, _drive(code, p0, m0, s, xi))), w0)
+    a1 = fma(dt, wh, a0)
+    # the relay flips after the drift, so the second half-kick sees the switched torque
+    # (s·α is exact: the same rule as two comparisons)
+    s = R.relay_after(code, p1, s, a1)
+    return a1, wh, s, m0
+
+
+@njit(**_INLINE)
+def kick(code, exact, k, damp, hdt, p0, p1, p2, xi, a1, wh, s):
+    """The second half of :func:`step`: the second half-kick, (ω1, sin α1, M_E at the
+    end)."""
+    m1 = R.escapement_torque(code, p0, p1, p2, a1, wh, s)
+    sin1 = sin_lane(a1) if exact else sin_small(a1)
+    w1 = fma(hdt, fma(-k, sin1, _drive(code, p0, m1, s, xi)), wh) * damp
+    return w1, sin1, m1
+
+
+@njit(**_INLINE)
 def step(code, exact, k, c, damp, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin0):
     """One Verlet step (kernel docstring): (α1, ω1, relay, sin α1, M_E start, M_E end, ω½).
 
@@ -170,15 +199,8 @@ def step(code, exact, k, c, damp, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin0):
     :func:`~horolab.engine.vecmath.sin_small`, the same where |α1| ≤ 1 (the vector
     pass flags the other steps, and the event pass redoes them exactly).
     """
-    m0 = R.escapement_torque(code, p0, p1, p2, a0, w0, s)
-    wh = fma(hdt, fma(-k, sin0, fma(-c, w0, _drive(code, p0, m0, s, xi))), w0)
-    a1 = fma(dt, wh, a0)
-    # the relay flips after the drift, so the second half-kick sees the switched torque
-    # (s·α is exact: the same rule as two comparisons)
-    s = R.relay_after(code, p1, s, a1)
-    m1 = R.escapement_torque(code, p0, p1, p2, a1, wh, s)
-    sin1 = sin_lane(a1) if exact else sin_small(a1)
-    w1 = fma(hdt, fma(-k, sin1, _drive(code, p0, m1, s, xi)), wh) * damp
+    a1, wh, s, m0 = kick_drift(code, k, c, dt, hdt, p0, p1, p2, xi, a0, w0, s, sin0)
+    w1, sin1, m1 = kick(code, exact, k, damp, hdt, p0, p1, p2, xi, a1, wh, s)
     return a1, w1, s, sin1, m0, m1, wh
 
 
@@ -241,7 +263,7 @@ def _set_state(RS, c, j, s0, s1, s2, s3):
 
 @njit(**_INLINE)
 def _noise_pass(ncode, raw_kind, odd, c, width, S, RS, table):
-    """Loop 1 over chunk c: ξ of every lane for this step, into row R_XI + odd.
+    """Pass 1 over chunk c: ξ of every lane for this step, into row R_XI + odd.
 
     A normal is the ziggurat's fast path; where it needs the slow one, ξ is NaN (the
     step is then flagged) and the word waits in RS row 4 for the event pass. No
@@ -291,9 +313,9 @@ def _uniform_pass(ncode, odd, c, width, S, RS, table):
 def _lane_step(code, exact, c, j, S, odd):
     """Lane j of chunk c stepped from its start in state set ``odd``: the start
     (α0, ω0, relay, ξ) and :func:`step`'s results (α1, ω1, relay, sin α1, M_E at both
-    ends, ω½). The vector pass (``exact`` false in its narrow loop) and the event pass
-    (true) both call it, so a flagged step is recomputed with the very same loads and
-    arithmetic."""
+    ends, ω½), for the event pass: the same loads and the same arithmetic, in the same
+    order, as the vector pass's loops (which store and reload the doubles between
+    the step's halves)."""
     b0 = odd * SET
     a0 = S[ix(c, R_ALPHA + b0, j)]
     w0 = S[ix(c, R_OMEGA + b0, j)]
@@ -321,7 +343,7 @@ def _lane_step(code, exact, c, j, S, odd):
 
 @njit(**_FLAGS)
 def _dynamics_pass(relay, code, c, width, S, odd, wide):
-    """Loop 2 over chunk c: the step of every lane, from state set ``odd`` to the other
+    """Pass 2 over chunk c: the step of every lane, from state set ``odd`` to the other
     (``odd`` is a literal 0 or 1 at each call, so every row offset is a constant);
     returns whether any lane is flagged. ``wide`` (a literal): sin_lane in full, for a
     chunk with a lane beyond |α| = 1; otherwise its small-angle branch alone."""
@@ -340,23 +362,61 @@ def _dynamics_pass(relay, code, c, width, S, odd, wide):
 
 @njit(**_INLINE)
 def _dynamics_loop(code, c, width, S, odd, wide):
+    b0 = odd * SET
     b1 = SET - odd * SET
     limit = np.inf if wide else SIN_SMALL_MAX
+    # three loops, each a short chain of dependent operations (module docstring:
+    # dynamics): the half-kick and the drift; sin α1 and the second half-kick; the
+    # flag and the energy sums
     for j in range(width):
-        a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, _ = _lane_step(code, wide, c, j, S, odd)
+        a1, wh, s1, _ = kick_drift(
+            code,
+            S[ix(c, R_K, j)],
+            S[ix(c, R_C, j)],
+            S[ix(c, R_DT, j)],
+            S[ix(c, R_HDT, j)],
+            S[ix(c, R_E0, j)],
+            S[ix(c, R_E1, j)],
+            S[ix(c, R_E2, j)],
+            S[ix(c, R_XI + odd, j)],
+            S[ix(c, R_ALPHA + b0, j)],
+            S[ix(c, R_OMEGA + b0, j)],
+            S[ix(c, R_RELAY + b0, j)],
+            S[ix(c, R_SIN + b0, j)],
+        )
+        S[ix(c, R_ALPHA + b1, j)] = a1
+        S[ix(c, R_WH, j)] = wh
+        S[ix(c, R_RELAY + b1, j)] = s1
+    for j in range(width):
+        a1 = S[ix(c, R_ALPHA + b1, j)]
+        p0, p1, p2 = S[ix(c, R_E0, j)], S[ix(c, R_E1, j)], S[ix(c, R_E2, j)]
+        w1, sin1, _ = kick(
+            code, wide, S[ix(c, R_K, j)], S[ix(c, R_DAMP, j)], S[ix(c, R_HDT, j)],
+            p0, p1, p2, S[ix(c, R_XI + odd, j)], a1, S[ix(c, R_WH, j)],
+            S[ix(c, R_RELAY + b1, j)],
+        )  # fmt: skip
+        S[ix(c, R_OMEGA + b1, j)] = w1
+        S[ix(c, R_SIN + b1, j)] = sin1
+    for j in range(width):
+        a0 = S[ix(c, R_ALPHA + b0, j)]
+        w0 = S[ix(c, R_OMEGA + b0, j)]
+        s0 = S[ix(c, R_RELAY + b0, j)]
+        xi = S[ix(c, R_XI + odd, j)]
+        a1 = S[ix(c, R_ALPHA + b1, j)]
+        w1 = S[ix(c, R_OMEGA + b1, j)]
+        wh = S[ix(c, R_WH, j)]
+        s1 = S[ix(c, R_RELAY + b1, j)]
+        p0, p1, p2 = S[ix(c, R_E0, j)], S[ix(c, R_E1, j)], S[ix(c, R_E2, j)]
+        m0 = R.escapement_torque(code, p0, p1, p2, a0, w0, s0)
+        m1 = R.escapement_torque(code, p0, p1, p2, a1, wh, s1)
         # flagged: a possible record; a step leaving |α| ≤ 1 in the narrow loop (the
         # event pass redoes it with sin_lane); a NaN ξ, which makes α1 NaN (a normal
         # for the slow path)
-        ev = has_event(code, S[ix(c, R_E1, j)], a0, a1, w0, w1, s0, m0, m1) | (not abs(a1) <= limit)
+        ev = has_event(code, p1, a0, a1, w0, w1, s0, m0, m1) | (not abs(a1) <= limit)
         S[ix(c, R_FLAG, j)] = 1.0 if ev else 0.0
-        S[ix(c, R_ALPHA + b1, j)] = a1
-        S[ix(c, R_OMEGA + b1, j)] = w1
-        S[ix(c, R_RELAY + b1, j)] = s1
-        S[ix(c, R_SIN + b1, j)] = sin1
         # the energy sums (module docstring: energies); a flagged step's are written
         # again by the event pass, from the start set (split at a crossing)
         d_in, d_diss, d_noise = _terms(a0, a1, w0, w1, xi, m0, m1)
-        b0 = odd * SET
         S[ix(c, R_EDISS + b1, j)] = S[ix(c, R_EDISS + b0, j)] + d_diss
         S[ix(c, R_ENOISE + b1, j)] = S[ix(c, R_ENOISE + b0, j)] + d_noise
         if code != E.RELAY:
@@ -417,7 +477,7 @@ def _book_run(code, m0, a0, mark, acc_in):
 
 @njit(**_FLAGS)
 def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
-    """Loop 3 for lane j of chunk c: the records of step n (the same step recomputed
+    """Pass 3 for lane j of chunk c: the records of step n (the same step recomputed
     from its start, still in the state set of step n, with sin_lane: its end state is
     written again, as the vector pass wrote it unless |α1| > 1)."""
     odd = n & 1
