@@ -310,20 +310,24 @@ def _uniform_pass(ncode, odd, c, width, S, RS, table):
 
 
 @njit(**_INLINE)
-def _lane_step(code, exact, c, j, S, odd):
-    """Lane j of chunk c stepped from its start in state set ``odd``: the start
-    (α0, ω0, relay, ξ) and :func:`step`'s results (α1, ω1, relay, sin α1, M_E at both
-    ends, ω½), for the event pass: the same loads and the same arithmetic, in the same
-    order, as the vector pass's loops (which store and reload the doubles between
-    the step's halves)."""
+def _start(c, j, S, odd):
+    """Lane j of chunk c at the start of a step in state set ``odd``: (α0, ω0, relay,
+    sin α0, ξ)."""
     b0 = odd * SET
-    a0 = S[ix(c, R_ALPHA + b0, j)]
-    w0 = S[ix(c, R_OMEGA + b0, j)]
-    s0 = S[ix(c, R_RELAY + b0, j)]
-    xi = S[ix(c, R_XI + odd, j)]
-    a1, w1, s1, sin1, m0, m1, wh = step(
-        code,
-        exact,
+    return (
+        S[ix(c, R_ALPHA + b0, j)],
+        S[ix(c, R_OMEGA + b0, j)],
+        S[ix(c, R_RELAY + b0, j)],
+        S[ix(c, R_SIN + b0, j)],
+        S[ix(c, R_XI + odd, j)],
+    )
+
+
+@njit(**_INLINE)
+def _params(c, j, S):
+    """The step's parameters of lane j of chunk c: (k, c, 1/(1 + cΔt/2), Δt, Δt/2, p0,
+    p1, p2); a loop loads those it uses."""
+    return (
         S[ix(c, R_K, j)],
         S[ix(c, R_C, j)],
         S[ix(c, R_DAMP, j)],
@@ -332,11 +336,28 @@ def _lane_step(code, exact, c, j, S, odd):
         S[ix(c, R_E0, j)],
         S[ix(c, R_E1, j)],
         S[ix(c, R_E2, j)],
-        xi,
-        a0,
-        w0,
-        s0,
-        S[ix(c, R_SIN + b0, j)],
+    )
+
+
+@njit(**_INLINE)
+def _drifted(c, j, S, odd):
+    """Lane j of chunk c after the first loop of the step from state set ``odd``: (α1,
+    ω½, relay after the drift)."""
+    b1 = SET - odd * SET
+    return S[ix(c, R_ALPHA + b1, j)], S[ix(c, R_WH, j)], S[ix(c, R_RELAY + b1, j)]
+
+
+@njit(**_INLINE)
+def _lane_step(code, exact, c, j, S, odd):
+    """Lane j of chunk c stepped from its start in state set ``odd``: the start
+    (α0, ω0, relay, ξ) and :func:`step`'s results (α1, ω1, relay, sin α1, M_E at both
+    ends, ω½), for the event pass: the same loads and the same arithmetic, in the same
+    order, as the vector pass's loops (which store and reload the doubles between
+    the step's halves)."""
+    a0, w0, s0, sin0, xi = _start(c, j, S, odd)
+    k, cc, damp, dt, hdt, p0, p1, p2 = _params(c, j, S)
+    a1, w1, s1, sin1, m0, m1, wh = step(
+        code, exact, k, cc, damp, dt, hdt, p0, p1, p2, xi, a0, w0, s0, sin0
     )
     return a0, w0, s0, xi, a1, w1, s1, sin1, m0, m1, wh
 
@@ -369,44 +390,24 @@ def _dynamics_loop(code, c, width, S, odd, wide):
     # dynamics): the half-kick and the drift; sin α1 and the second half-kick; the
     # flag and the energy sums
     for j in range(width):
-        a1, wh, s1, _ = kick_drift(
-            code,
-            S[ix(c, R_K, j)],
-            S[ix(c, R_C, j)],
-            S[ix(c, R_DT, j)],
-            S[ix(c, R_HDT, j)],
-            S[ix(c, R_E0, j)],
-            S[ix(c, R_E1, j)],
-            S[ix(c, R_E2, j)],
-            S[ix(c, R_XI + odd, j)],
-            S[ix(c, R_ALPHA + b0, j)],
-            S[ix(c, R_OMEGA + b0, j)],
-            S[ix(c, R_RELAY + b0, j)],
-            S[ix(c, R_SIN + b0, j)],
-        )
+        a0, w0, s0, sin0, xi = _start(c, j, S, odd)
+        k, cc, _, dt, hdt, p0, p1, p2 = _params(c, j, S)
+        a1, wh, s1, _ = kick_drift(code, k, cc, dt, hdt, p0, p1, p2, xi, a0, w0, s0, sin0)
         S[ix(c, R_ALPHA + b1, j)] = a1
         S[ix(c, R_WH, j)] = wh
         S[ix(c, R_RELAY + b1, j)] = s1
     for j in range(width):
-        a1 = S[ix(c, R_ALPHA + b1, j)]
-        p0, p1, p2 = S[ix(c, R_E0, j)], S[ix(c, R_E1, j)], S[ix(c, R_E2, j)]
-        w1, sin1, _ = kick(
-            code, wide, S[ix(c, R_K, j)], S[ix(c, R_DAMP, j)], S[ix(c, R_HDT, j)],
-            p0, p1, p2, S[ix(c, R_XI + odd, j)], a1, S[ix(c, R_WH, j)],
-            S[ix(c, R_RELAY + b1, j)],
-        )  # fmt: skip
+        xi = S[ix(c, R_XI + odd, j)]
+        k, _, damp, _, hdt, p0, p1, p2 = _params(c, j, S)
+        a1, wh, s1 = _drifted(c, j, S, odd)
+        w1, sin1, _ = kick(code, wide, k, damp, hdt, p0, p1, p2, xi, a1, wh, s1)
         S[ix(c, R_OMEGA + b1, j)] = w1
         S[ix(c, R_SIN + b1, j)] = sin1
     for j in range(width):
-        a0 = S[ix(c, R_ALPHA + b0, j)]
-        w0 = S[ix(c, R_OMEGA + b0, j)]
-        s0 = S[ix(c, R_RELAY + b0, j)]
-        xi = S[ix(c, R_XI + odd, j)]
-        a1 = S[ix(c, R_ALPHA + b1, j)]
+        a0, w0, s0, _, xi = _start(c, j, S, odd)
+        _, _, _, _, _, p0, p1, p2 = _params(c, j, S)
+        a1, wh, s1 = _drifted(c, j, S, odd)
         w1 = S[ix(c, R_OMEGA + b1, j)]
-        wh = S[ix(c, R_WH, j)]
-        s1 = S[ix(c, R_RELAY + b1, j)]
-        p0, p1, p2 = S[ix(c, R_E0, j)], S[ix(c, R_E1, j)], S[ix(c, R_E2, j)]
         m0 = R.escapement_torque(code, p0, p1, p2, a0, w0, s0)
         m1 = R.escapement_torque(code, p0, p1, p2, a1, wh, s1)
         # flagged: a possible record; a step leaving |α| ≤ 1 in the narrow loop (the
