@@ -38,8 +38,9 @@ def test_help_imports_no_heavy_package(argv):
 
 def test_a_run_leaves_scipy_linalg_lazy_and_scipy_special_unimported():
     """numba's BLAS probe finds scipy.linalg registered lazily (it runs only when used),
-    and the steady amplitude of a wide swing (m > 0.01, the action ratio's AGM branch)
-    needs no scipy.special; both still work when asked for."""
+    the steady amplitude of a wide swing (m > 0.01, the action ratio's AGM branch)
+    needs no scipy.special, and a run without a bar no tqdm; scipy's two still work
+    when asked for."""
     code = (
         "import sys, types\n"
         "import numpy as np\n"
@@ -48,7 +49,7 @@ def test_a_run_leaves_scipy_linalg_lazy_and_scipy_special_unimported():
         "              integration=Integration(transient_periods=0))\n"
         "assert 0.2 < clock.predicted_amplitude_rad() < 1.5\n"
         "simulate(clock, periods=2, seed=1)\n"
-        "print('special', 'scipy.special' in sys.modules)\n"
+        "print('special', 'scipy.special' in sys.modules, 'tqdm' in sys.modules)\n"
         "print('lazy', type(sys.modules['scipy.linalg']) is not types.ModuleType)\n"
         "import scipy.linalg\n"
         "assert np.allclose(scipy.linalg.solve(np.diag([2.0, 4.0]), np.ones(2)), [0.5, 0.25])\n"
@@ -60,7 +61,8 @@ def test_a_run_leaves_scipy_linalg_lazy_and_scipy_special_unimported():
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout.split()
-    assert out[-6:] == ["special", "False", "lazy", "True", "ran", "True"]
+    # (stderr is not a terminal here: no bar, so tqdm is not imported either)
+    assert out[-7:] == ["special", "False", "False", "lazy", "True", "ran", "True"]
 
 
 def test_public_api_is_still_there():

@@ -91,3 +91,17 @@ def test_no_module_imports_the_package_root():
     grimp = pytest.importorskip("grimp")
     graph = grimp.build_graph("horolab")
     assert graph.find_modules_that_directly_import("horolab") == set()
+
+
+def test_progress_bar_draws_only_when_enabled(capsys):
+    from horolab.progress import progress_bar
+
+    with progress_bar(10, "work", " items", enabled=False, initial=2) as bar:
+        bar.update(3)
+    assert bar.disable and bar.n == 5 and capsys.readouterr().err == ""
+    with progress_bar(10, "work", " items", enabled=True) as bar:
+        drawn = not bar.disable
+        bar.update(10)
+    assert drawn
+    err = capsys.readouterr().err
+    assert "work" in err and "10/10" in err
