@@ -2,7 +2,7 @@
 
 The clocks ("lanes") of a chunk take the same step at the same time; a chunk takes a
 block of up to ``BLOCK`` steps while its rows are in the L1 cache, then the next chunk
-takes the same block. One step of a chunk is two passes over its lanes, each
+takes the same block. One step of a chunk is two passes over its lanes, each made of
 straight-line loops that LLVM turns into vector instructions, and a rare third:
 
 1. **noise**: the lane's xoshiro256++ generator (:mod:`horolab.engine.rng`) gives a
@@ -100,7 +100,7 @@ from .vecmath import SIN_SMALL_MAX, bits_of, fma, prefer_wide_vectors, sin_lane,
 
 #: lanes per vector instruction at the widest (AVX-512, doubles)
 VECTOR = 8
-#: lanes per chunk (a multiple of VECTOR): 64 lanes' rows (17 KB) stay in a 32 KB L1
+#: lanes per chunk (a multiple of VECTOR): 64 lanes' rows (18 KB) stay in a 32 KB L1
 #: cache, and each vector loop runs 16 iterations per call on AVX2 (32 lanes: its fixed
 #: cost per call took a quarter of the time of a step)
 WIDTH = 64
