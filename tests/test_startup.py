@@ -65,6 +65,35 @@ def test_a_run_leaves_scipy_linalg_lazy_and_scipy_special_unimported():
     assert out[-7:] == ["special", "False", "False", "lazy", "True", "ran", "True"]
 
 
+def test_a_cached_kernel_loads_without_numbas_registry_refresh():
+    """A run whose kernels are all in the disk cache never refreshes numba's contexts
+    (engine._cache_load), and a compilation after it still works (it refreshes)."""
+    run = (
+        "import sys\n"
+        "from numba.core import base\n"
+        "import horolab.engine\n"
+        "calls = []\n"
+        "refresh = base.BaseContext.refresh\n"
+        "base.BaseContext.refresh = lambda self: (calls.append(1), refresh(self))[1]\n"
+        "from horolab import Clock, GrasshopperEscapement, Integration, NoNoise, simulate\n"
+        "clock = Clock(escapement=GrasshopperEscapement(torque_Nm=0.006), noise=NoNoise(),\n"
+        "              integration=Integration(transient_periods=0))\n"
+        "simulate(clock, periods=2, seed=1)\n"
+        "print('run', len(calls))\n"
+        "import numba\n"
+        "assert numba.njit(lambda x: x + 1)(2) == 3\n"
+        "print('compiled', len(calls) > 0)\n"
+    )
+
+    def out() -> list[str]:
+        return subprocess.run(
+            [sys.executable, "-c", run], capture_output=True, text=True, check=True
+        ).stdout.split()
+
+    out()  # compiles what the disk cache lacks
+    assert out()[-4:] == ["run", "0", "compiled", "True"]
+
+
 def test_public_api_is_still_there():
     import horolab
 

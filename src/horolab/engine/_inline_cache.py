@@ -23,15 +23,10 @@ from __future__ import annotations
 
 import functools
 
-_done = False
 
-
+@functools.cache
 def install() -> None:
     """Memoise ``InlineWorker.run_untyped_passes`` (once per process)."""
-    global _done
-    if _done:
-        return
-    _done = True
     try:
         from numba.core.inline_closurecall import InlineWorker
     except ImportError:  # pragma: no cover - another numba layout
