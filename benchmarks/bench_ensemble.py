@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from collections.abc import Callable
 
 import numba
 import numpy as np
@@ -108,48 +109,124 @@ SWEEP_100 = (
 ).split()
 
 
-def _sweep_end_to_end() -> tuple[float, float]:
-    """Wall seconds of the whole ``horolab sweep`` process of SWEEP_100 (best of two,
-    after a warm-up run) and the clock-steps its points need."""
+def _sweep_task(tmp: str) -> Callable[[], float]:
+    """A task timing the whole ``horolab sweep`` process of SWEEP_100, run in ``tmp``:
+    ns per clock-step, the clock-steps its points need counted from a warm-up run's
+    table."""
     import json
     import subprocess
     import sys
-    import tempfile
 
     from bench_startup import _env, _time
 
     argv = [sys.executable, "-m", "horolab", *SWEEP_100[1:]]
-    with tempfile.TemporaryDirectory() as tmp:
-        # the warm-up run, whose table gives the points' periods
-        out = subprocess.run(
-            argv, env=_env(), cwd=tmp, check=True, capture_output=True, text=True
-        ).stdout
-        best = _time(argv, _env(), repeats=2, cwd=tmp)
+    out = subprocess.run(
+        argv, env=_env(), cwd=tmp, check=True, capture_output=True, text=True
+    ).stdout
     clock = fig5()
     per = clock.integration.transient_periods + 100
     steps = sum(r["mean_period_s"] * per / clock.integration.dt_s for r in json.loads(out)["runs"])
-    return best, steps
+    return lambda: _time(argv, _env(), repeats=1, cwd=tmp) / steps * 1e9
+
+
+#: rounds of the ensemble and instruction-set sections: each round times every row once,
+#: and a row's figure is its best round. This machine's speed wanders for minutes at a
+#: time, so tries one after the other share one minute, fast or slow; tries spread over
+#: the section give every row, its baseline included, the same chances
+ROUNDS = 3
+
+
+def best_of_rounds(tasks: dict[str, Callable[[], float]], rounds: int = ROUNDS) -> dict[str, float]:
+    """The least of ``rounds`` values of each task, every task once per round, in turn."""
+    best = dict.fromkeys(tasks, math.inf)
+    for _ in range(rounds):
+        for name, task in tasks.items():
+            best[name] = min(best[name], task())
+    return best
+
+
+def _on_threads(n_threads: int, task: Callable[[], float]) -> Callable[[], float]:
+    """``task`` run with numba's thread count (the groups of the lane kernel) set to
+    ``n_threads``."""
+
+    def run() -> float:
+        threads = numba.get_num_threads()
+        numba.set_num_threads(n_threads)
+        try:
+            return task()
+        finally:
+            numba.set_num_threads(threads)
+
+    return run
 
 
 def ensemble_section() -> dict:
+    import tempfile
+
     clock = fig5()
     p = clock.pendulum
     k, c, inv_i = p.gravity_torque_Nm / p.inertia, p.damping_Nms / p.inertia, 1 / p.inertia
     t0 = time.perf_counter()
     naive_loop(10, k, c, inv_i, 2e-5, 0.002, 0.05, 1e-3, 0.17, 0.0)
     jit_naive = time.perf_counter() - t0
-    n = 5_000_000
-    best = math.inf
-    for _ in range(3):  # the best of three (the kernel rows: of five, being shorter)
-        t0 = time.perf_counter()
-        naive_loop(n, k, c, inv_i, 2e-5, 0.002, 0.05, 1e-3, 0.17, 0.0)
-        best = min(best, time.perf_counter() - t0)
-    ns_naive = best / n * 1e9
-
     t0 = time.perf_counter()
     simulate_ensemble([fig5(transient=0)] * 2, periods=2, seeds=[0, 1])
     jit_ens = time.perf_counter() - t0
     cores = os.cpu_count() or 1
+
+    def naive() -> float:
+        n = 5_000_000
+        t0 = time.perf_counter()
+        naive_loop(n, k, c, inv_i, 2e-5, 0.002, 0.05, 1e-3, 0.17, 0.0)
+        return (time.perf_counter() - t0) / n * 1e9
+
+    steady = fig5(start="steady")
+    simulate(steady, periods=5, seed=0)
+
+    def one_clock() -> float:
+        t0 = time.perf_counter()
+        r = simulate(steady, periods=100, seed=0)
+        return (time.perf_counter() - t0) / r.raw.steps * 1e9
+
+    tasks: dict[str, Callable[[], float]] = {"naive": naive, "one": one_clock}
+    # all threads, then one: the time one core spends per clock-step when it does not
+    # share the machine with a second busy core
+    threads = numba.get_num_threads()
+    kernel_rows = (
+        ("lane kernel alone, noise drawn in place", threads, 2_000_000),
+        ("lane kernel alone, one thread", 1, 1_000_000),
+    )
+    for label, n_threads, steps64 in kernel_rows:
+        # ensemble sizes from one chunk's share to many chunks: the docs plot the cost
+        # per clock-step against them (the same clock-steps at every size)
+        for m in ENSEMBLE_SIZES:
+            steps = steps64 * 64 // m
+
+            def kernel(m=m, steps=steps) -> float:
+                return _kernel_only(steady, m, steps, repeats=2) / (m * steps) * 1e9
+
+            tasks[f"{label}|{m}"] = _on_threads(n_threads, kernel)
+    ensembles = ((64, 50), (256, 15))
+    for m, periods in ensembles:
+        # start "steady": the limit-cycle search (a few one-period runs per clock) is
+        # set-up, not integration
+        clocks = [
+            fig5(torque=0.001 + 0.009 * i / (m - 1), transient=0, start="steady") for i in range(m)
+        ]
+
+        def ensemble(clocks=clocks, m=m, periods=periods) -> float:
+            steady_amplitude_rad.cache_clear()  # each run with its set-up
+            t0 = time.perf_counter()
+            res = simulate_ensemble(
+                clocks, periods=periods, seeds=np.random.SeedSequence(1).spawn(m)
+            )
+            return (time.perf_counter() - t0) / sum(x.raw.steps for x in res) * 1e9
+
+        tasks[f"ensemble|{m}"] = ensemble
+    with tempfile.TemporaryDirectory() as tmp:
+        tasks["sweep"] = _sweep_task(tmp)
+        best = best_of_rounds(tasks)
+    ns_naive = best["naive"]
 
     def row(what, clocks, ns_wall, per_core=True):
         return {
@@ -160,61 +237,21 @@ def ensemble_section() -> dict:
             "speed-up": ns_naive / ns_wall,
         }
 
-    rows = [row("naive scalar numba loop, np.random per step (baseline)", 1, ns_naive, False)]
-    clock = fig5(start="steady")
-    simulate(clock, periods=5, seed=0)
-    t0 = time.perf_counter()
-    r = simulate(clock, periods=100, seed=0)
-    rows.append(
-        row(
-            "simulate(): one clock (scalar loop of the lane kernel)",
-            1,
-            (time.perf_counter() - t0) / r.raw.steps * 1e9,
-            False,
-        )
-    )
-    # all threads, then one: the time one core spends per clock-step when it does not
-    # share the machine with a second busy core (which costs each 5–15 % here)
-    threads = numba.get_num_threads()
-    runs = (
-        ("lane kernel alone, noise drawn in place", threads, 2_000_000),
-        ("lane kernel alone, one thread", 1, 1_000_000),
-    )
-    try:
-        for label, n_threads, steps64 in runs:
-            numba.set_num_threads(n_threads)
-            # ensemble sizes from one chunk's share to many chunks: the docs plot the
-            # cost per clock-step against them (the same clock-steps at every size)
-            for m in ENSEMBLE_SIZES:
-                steps = steps64 * 64 // m
-                ns = _kernel_only(clock, m, steps) / (m * steps) * 1e9
-                rows.append(row(label, m, ns, per_core=n_threads > 1))
-    finally:
-        numba.set_num_threads(threads)
-    for m, periods in ((64, 50), (256, 15)):
-        # start "steady": the limit-cycle search (a few one-period runs per clock) is set-up,
-        # not integration
-        clocks = [
-            fig5(torque=0.001 + 0.009 * i / (m - 1), transient=0, start="steady") for i in range(m)
-        ]
-        wall = math.inf
-        for _ in range(3):  # the best of three; each with its set-up (amplitudes uncached)
-            steady_amplitude_rad.cache_clear()
-            t0 = time.perf_counter()
-            res = simulate_ensemble(
-                clocks, periods=periods, seeds=np.random.SeedSequence(1).spawn(m)
-            )
-            wall = min(wall, time.perf_counter() - t0)
-        steps = sum(x.raw.steps for x in res)
-        rows.append(
-            row(f"simulate_ensemble(), torques 0.1–1 Ncm, {periods} periods", m, wall / steps * 1e9)
-        )
-    wall, steps = _sweep_end_to_end()
+    rows = [
+        row("naive scalar numba loop, np.random per step (baseline)", 1, ns_naive, False),
+        row("simulate(): one clock (scalar loop of the lane kernel)", 1, best["one"], False),
+    ]
+    for label, n_threads, _ in kernel_rows:
+        for m in ENSEMBLE_SIZES:
+            rows.append(row(label, m, best[f"{label}|{m}"], per_core=n_threads > 1))
+    for m, periods in ensembles:
+        label = f"simulate_ensemble(), torques 0.1–1 Ncm, {periods} periods"
+        rows.append(row(label, m, best[f"ensemble|{m}"]))
     rows.append(
         row(
             "horolab sweep, 64 torques × 100 periods: whole process, set-up included",
             64,
-            wall / steps * 1e9,
+            best["sweep"],
         )
     )
     notes = (
@@ -224,11 +261,14 @@ def ensemble_section() -> dict:
         "the steps each clock needs (up to its last recorded crossing): the steps its lanes "
         "take past that, waiting for the slowest clock, and the set-up (amplitudes, the "
         "period tables) are in the wall time. The sweep row is the command "
-        f"`{' '.join(SWEEP_100)}` as a user runs it (best of two after a first, warm, run; "
+        f"`{' '.join(SWEEP_100)}` as a user runs it (after a first, warm, run; "
         "process start, imports, limit-cycle searches and output included), its clock-steps "
         "counted as (100 + 20 transient) periods of each point at its mean period. Targets, "
         "for AVX2 as for AVX-512: ≤ 3 ns per clock-step per core with noise (64 clocks and "
-        "more), ≥ 20× the naive loop, and the whole sweep ≥ 20× the naive loop."
+        "more), ≥ 20× the naive loop, and the whole sweep ≥ 20× the naive loop. Each row "
+        f"is the best of {ROUNDS} rounds spread over the section, every row timed once per "
+        "round (the kernel rows: the better of two runs), the baseline too: this machine's "
+        "speed wanders for minutes at a time."
     )
     return {
         "title": "Ensemble kernel vs naive scalar loop (fixed 20 µs scheme, noise included)",
@@ -274,30 +314,39 @@ def isa_section() -> dict:
             {"NUMBA_CPU_NAME": "haswell", "NUMBA_CPU_FEATURES": AVX2_FEATURES},
         ),
     ]
-    rows = []
-    for label, env in builds:
-        out = subprocess.run(
-            [sys.executable, "-c", _ISA_SCRIPT.format(here=here)],
-            env=dict(os.environ, **env),
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.split()
-        jit, ns = float(out[-2]), float(out[-1])
-        rows.append(
-            {
-                "build": label,
-                "ns per clock-step, one thread (64 clocks)": ns,
-                "JIT or cache load (s)": jit,
-            }
-        )
+    jit: dict[str, float] = {}
+
+    def build(label: str, env: dict[str, str]) -> Callable[[], float]:
+        def run() -> float:
+            out = subprocess.run(
+                [sys.executable, "-c", _ISA_SCRIPT.format(here=here)],
+                env=dict(os.environ, **env),
+                capture_output=True,
+                text=True,
+                check=True,
+            ).stdout.split()
+            jit.setdefault(label, float(out[-2]))  # the first run's: compilation, or a load
+            return float(out[-1])
+
+        return run
+
+    best = best_of_rounds({label: build(label, env) for label, env in builds})
+    rows = [
+        {
+            "build": label,
+            "ns per clock-step, one thread (64 clocks)": best[label],
+            "JIT or cache load (s)": jit[label],
+        }
+        for label, _ in builds
+    ]
     return {
         "title": "Instruction sets: the lane kernel built for the host and for AVX2",
         "rows": rows,
         "notes": "Fixed 20 µs scheme, fig5 clock, white noise, 64 clocks, one thread, each "
         "build in its own process (numba caches each CPU's code apart). On an AVX-512 host "
         "the second row is the AVX2 figure; on an AVX2 host it is the generic Haswell "
-        "tuning against the host's own. Target: ≤ 3 ns per clock-step per core.",
+        f"tuning against the host's own. Best of {ROUNDS} rounds, the builds in turn in "
+        "each (JIT: the first round's). Target: ≤ 3 ns per clock-step per core.",
     }
 
 
