@@ -31,6 +31,7 @@ from horolab import (
 )
 from horolab.model.clock import steady_amplitude_rad
 from horolab.simulate import simulate_ensemble
+from rounds import ROUNDS, best_of_rounds
 
 
 @njit(cache=True)
@@ -129,22 +130,6 @@ def _sweep_task(tmp: str) -> Callable[[], float]:
     return lambda: _time(argv, _env(), repeats=1, cwd=tmp) / steps * 1e9
 
 
-#: rounds of the ensemble and instruction-set sections: each round times every row once,
-#: and a row's figure is its best round. This machine's speed wanders for minutes at a
-#: time, so tries one after the other share one minute, fast or slow; tries spread over
-#: the section give every row, its baseline included, the same chances
-ROUNDS = 3
-
-
-def best_of_rounds(tasks: dict[str, Callable[[], float]], rounds: int = ROUNDS) -> dict[str, float]:
-    """The least of ``rounds`` values of each task, every task once per round, in turn."""
-    best = dict.fromkeys(tasks, math.inf)
-    for _ in range(rounds):
-        for name, task in tasks.items():
-            best[name] = min(best[name], task())
-    return best
-
-
 def _on_threads(n_threads: int, task: Callable[[], float]) -> Callable[[], float]:
     """``task`` run with numba's thread count (the groups of the lane kernel) set to
     ``n_threads``."""
@@ -203,7 +188,7 @@ def ensemble_section() -> dict:
             steps = steps64 * 64 // m
 
             def kernel(m=m, steps=steps) -> float:
-                return _kernel_only(steady, m, steps, repeats=2) / (m * steps) * 1e9
+                return _kernel_only(steady, m, steps, repeats=1) / (m * steps) * 1e9
 
             tasks[f"{label}|{m}"] = _on_threads(n_threads, kernel)
     ensembles = ((64, 50), (256, 15))
@@ -267,8 +252,8 @@ def ensemble_section() -> dict:
         "for AVX2 as for AVX-512: ≤ 3 ns per clock-step per core with noise (64 clocks and "
         "more), ≥ 20× the naive loop, and the whole sweep ≥ 20× the naive loop. Each row "
         f"is the best of {ROUNDS} rounds spread over the section, every row timed once per "
-        "round (the kernel rows: the better of two runs), the baseline too: this machine's "
-        "speed wanders for minutes at a time."
+        "round, the baseline too (benchmarks/rounds.py: this machine's speed wanders for "
+        "minutes at a time)."
     )
     return {
         "title": "Ensemble kernel vs naive scalar loop (fixed 20 µs scheme, noise included)",

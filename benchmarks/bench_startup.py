@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from rounds import ROUNDS, best_of_rounds
+
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src"
 REPEATS = 3
@@ -119,7 +121,24 @@ def cold_start() -> dict | None:
     }
 
 
-def sweep_overhead() -> dict:
+def _period_table(path: Path) -> Path:
+    """A 10⁶-row period table (CSV) at ``path``."""
+    import numpy as np
+
+    rng = np.random.default_rng(1)
+    per = 2.0 + 1e-5 * rng.standard_normal(1_000_000)
+    start = np.concatenate([[0.0], np.cumsum(per)[:-1]])
+    lines = ["start_s,period_s"] + [
+        f"{a!r},{b!r}" for a, b in zip(start.tolist(), per.tolist(), strict=True)
+    ]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def overheads() -> list[dict]:
+    """The whole processes of ``horolab sweep`` (64 points × 10 periods) and of
+    ``horolab analyze`` (10⁶ rows), warm, timed in rounds (benchmarks/rounds.py), and
+    their baselines: the sweep's integration in-process, the table's reading alone."""
     import numpy as np
 
     from horolab import clock_from_config, load_preset
@@ -127,9 +146,25 @@ def sweep_overhead() -> dict:
     from horolab.simulate import simulate_ensemble
 
     env = _env()
-    argv = _horolab(*SWEEP, "--periods", "10", "--seed", "1", "--json")
-    _time(argv, env, repeats=1)  # kernels compiled and cached
-    wall = _time(argv, env, repeats=3)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _period_table(Path(tmp) / "periods.csv")
+        sweep = _horolab(*SWEEP, "--periods", "10", "--seed", "1", "--json")
+        analyze = _horolab("analyze", str(path))
+        # a first run of each compiles its kernels (a fresh tree) and writes bytecode;
+        # the timed runs are a user's second and later
+        for argv in (sweep, analyze):
+            _time(argv, env, repeats=1)
+        best = best_of_rounds(
+            {
+                "sweep": lambda: _time(sweep, env, repeats=1),
+                "analyze": lambda: _time(analyze, env, repeats=1),
+            }
+        )
+        read = _time(
+            [sys.executable, "-c", f"from horolab.io import read_table; read_table({str(path)!r})"],
+            env,
+            repeats=1,
+        )
     # the integration alone: the same 64 clocks as one ensemble, in this process
     cfg = load_preset("fig5")
     clocks = []
@@ -137,55 +172,40 @@ def sweep_overhead() -> dict:
         c = apply_set(cfg, f"escapement.torque_Nm={t!r}")
         clocks.append(clock_from_config(c))
     simulate_ensemble(clocks, periods=10, seeds=list(range(64)), progress=False)
-    best = float("inf")
+    ensemble = float("inf")
     for _ in range(3):
         t0 = time.perf_counter()
         simulate_ensemble(clocks, periods=10, seeds=list(range(64)), progress=False)
-        best = min(best, time.perf_counter() - t0)
-    return {
-        "title": "Fixed overheads: `horolab sweep` of 64 points × 10 periods (warm)",
-        "rows": [
-            {"run": "horolab sweep, whole process (best of 3; target ≤ 2 s)", "s": wall},
-            {"run": "simulate_ensemble of the 64 clocks in-process (set-up included)", "s": best},
-        ],
-        "notes": "The sweep's limit-cycle searches run on the raw event kernel, all of a "
-        "batch's clocks together.",
-    }
-
-
-def analyze_1e6() -> dict:
-    import numpy as np
-
-    rng = np.random.default_rng(1)
-    n = 1_000_000
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "periods.csv"
-        per = 2.0 + 1e-5 * rng.standard_normal(n)
-        start = np.concatenate([[0.0], np.cumsum(per)[:-1]])
-        lines = ["start_s,period_s"] + [
-            f"{a!r},{b!r}" for a, b in zip(start.tolist(), per.tolist(), strict=True)
-        ]
-        path.write_text("\n".join(lines) + "\n")
-        env = _env()
-        # a first run compiles the analysis kernels (a fresh tree) and writes bytecode;
-        # the timed runs are a user's second and later
-        _time(_horolab("analyze", str(path)), env, repeats=1)
-        wall = _time(_horolab("analyze", str(path)), env, repeats=2)
-        read = _time(
-            [sys.executable, "-c", f"from horolab.io import read_table; read_table({str(path)!r})"],
-            env,
-            repeats=1,
-        )
-    return {
-        "title": "`horolab analyze` of a 10⁶-row period table (CSV), end to end",
-        "rows": [
-            {
-                "run": "horolab analyze, warm (best of 2; process start included; target ≤ 3 s)",
-                "s": wall,
-            },
-            {"run": "read_table of the same file alone (process start included)", "s": read},
-        ],
-    }
+        ensemble = min(ensemble, time.perf_counter() - t0)
+    rounds = f"best of {ROUNDS} rounds, the two commands in turn"
+    return [
+        {
+            "title": "Fixed overheads: `horolab sweep` of 64 points × 10 periods (warm)",
+            "rows": [
+                {
+                    "run": f"horolab sweep, whole process ({rounds}; target ≤ 2 s)",
+                    "s": best["sweep"],
+                },
+                {
+                    "run": "simulate_ensemble of the 64 clocks in-process (set-up included)",
+                    "s": ensemble,
+                },
+            ],
+            "notes": "The sweep's limit-cycle searches run on the raw event kernel, all of a "
+            "batch's clocks together.",
+        },
+        {
+            "title": "`horolab analyze` of a 10⁶-row period table (CSV), end to end",
+            "rows": [
+                {
+                    "run": f"horolab analyze, warm ({rounds}; process start included; "
+                    "target ≤ 3 s)",
+                    "s": best["analyze"],
+                },
+                {"run": "read_table of the same file alone (process start included)", "s": read},
+            ],
+        },
+    ]
 
 
 def run() -> list[dict]:
@@ -205,6 +225,5 @@ def run() -> list[dict]:
     cold = cold_start()
     if cold is not None:
         sections.append(cold)
-    sections.append(sweep_overhead())
-    sections.append(analyze_1e6())
+    sections.extend(overheads())
     return sections
