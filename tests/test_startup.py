@@ -69,7 +69,6 @@ def test_a_cached_kernel_loads_without_numbas_registry_refresh():
     """A run whose kernels are all in the disk cache never refreshes numba's contexts
     (engine._cache_load), and a compilation after it still works (it refreshes)."""
     run = (
-        "import sys\n"
         "from numba.core import base\n"
         "import horolab.engine\n"
         "calls = []\n"

@@ -4,7 +4,7 @@ Before it loads a compiled function from the on-disk cache, numba (0.59–0.68 a
 refreshes its target context (``Cache.load_overload`` calls
 ``target_context.refresh()``). The first refresh in a process imports and installs
 every typing and lowering registry numba has, cffi's C parser among them where cffi
-is installed: 0.15–0.2 s of every command that runs a kernel, on a 2-core machine. A
+is installed: 0.13–0.2 s of every command that runs a kernel, on a 2-core machine. A
 cache load needs none of it: it types and lowers nothing, it links machine code.
 
 :func:`install` makes a cache load initialise only what that machine code calls into,
