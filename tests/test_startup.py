@@ -36,6 +36,22 @@ def test_help_imports_no_heavy_package(argv):
     assert out.strip().splitlines()[-1] == "[]"
 
 
+#: a script's lines that build a noiseless clock of a wide swing (the subprocess tests
+#: below run it for two periods)
+WIDE_CLOCK = (
+    "from horolab import Clock, GrasshopperEscapement, Integration, NoNoise, simulate\n"
+    "clock = Clock(escapement=GrasshopperEscapement(torque_Nm=0.006), noise=NoNoise(),\n"
+    "              integration=Integration(transient_periods=0))\n"
+)
+
+
+def _python(code: str) -> list[str]:
+    """The words a fresh interpreter prints running ``code``."""
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.split()
+
+
 def test_a_run_leaves_scipy_linalg_lazy_and_scipy_special_unimported():
     """numba's BLAS probe finds scipy.linalg registered lazily (it runs only when used),
     the steady amplitude of a wide swing (m > 0.01, the action ratio's AGM branch)
@@ -44,9 +60,7 @@ def test_a_run_leaves_scipy_linalg_lazy_and_scipy_special_unimported():
     code = (
         "import sys, types\n"
         "import numpy as np\n"
-        "from horolab import Clock, GrasshopperEscapement, Integration, NoNoise, simulate\n"
-        "clock = Clock(escapement=GrasshopperEscapement(torque_Nm=0.006), noise=NoNoise(),\n"
-        "              integration=Integration(transient_periods=0))\n"
+        f"{WIDE_CLOCK}"
         "assert 0.2 < clock.predicted_amplitude_rad() < 1.5\n"
         "simulate(clock, periods=2, seed=1)\n"
         "print('special', 'scipy.special' in sys.modules, 'tqdm' in sys.modules)\n"
@@ -58,9 +72,7 @@ def test_a_run_leaves_scipy_linalg_lazy_and_scipy_special_unimported():
         "assert dot(np.arange(3.0)) == 5.0\n"
         "print('ran', type(sys.modules['scipy.linalg']) is types.ModuleType)\n"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True
-    ).stdout.split()
+    out = _python(code)
     # (stderr is not a terminal here: no bar, so tqdm is not imported either)
     assert out[-7:] == ["special", "False", "False", "lazy", "True", "ran", "True"]
 
@@ -74,23 +86,15 @@ def test_a_cached_kernel_loads_without_numbas_registry_refresh():
         "calls = []\n"
         "refresh = base.BaseContext.refresh\n"
         "base.BaseContext.refresh = lambda self: (calls.append(1), refresh(self))[1]\n"
-        "from horolab import Clock, GrasshopperEscapement, Integration, NoNoise, simulate\n"
-        "clock = Clock(escapement=GrasshopperEscapement(torque_Nm=0.006), noise=NoNoise(),\n"
-        "              integration=Integration(transient_periods=0))\n"
+        f"{WIDE_CLOCK}"
         "simulate(clock, periods=2, seed=1)\n"
         "print('run', len(calls))\n"
         "import numba\n"
         "assert numba.njit(lambda x: x + 1)(2) == 3\n"
         "print('compiled', len(calls) > 0)\n"
     )
-
-    def out() -> list[str]:
-        return subprocess.run(
-            [sys.executable, "-c", run], capture_output=True, text=True, check=True
-        ).stdout.split()
-
-    out()  # compiles what the disk cache lacks
-    assert out()[-4:] == ["run", "0", "compiled", "True"]
+    _python(run)  # compiles what the disk cache lacks
+    assert _python(run)[-4:] == ["run", "0", "compiled", "True"]
 
 
 def test_public_api_is_still_there():
