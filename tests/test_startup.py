@@ -97,6 +97,27 @@ def test_a_cached_kernel_loads_without_numbas_registry_refresh():
     assert _python(run)[-4:] == ["run", "0", "compiled", "True"]
 
 
+def test_the_inliners_block_copies_share_one_memo_and_skip_the_discarded_copy():
+    """numba's ``inline_ir`` copies the callee, then copies that copy for a return value
+    the untyped inlining pass drops: on that route a block already copied comes back
+    as it is, elsewhere it is copied again; copies share the callee's scope."""
+    from horolab.engine._inline_cache import _SharedMemoCopy
+
+    scope = {"variables": [1, 2]}
+    blocks = [{"scope": scope, "body": [i]} for i in range(2)]
+    for untyped in (True, False):
+        c = _SharedMemoCopy(untyped)
+        first = [c.deepcopy(b) for b in blocks]
+        assert first[0] is not blocks[0] and first[0] == blocks[0]
+        assert first[0]["scope"] is first[1]["scope"] is not scope
+        second = [c.deepcopy(b) for b in first]
+        assert (second[0] is first[0]) is untyped
+        assert second[1] == first[1]
+    from numba.core.inline_closurecall import InlineWorker
+
+    assert hasattr(InlineWorker.inline_function, "__wrapped__")  # installed
+
+
 def test_public_api_is_still_there():
     import horolab
 

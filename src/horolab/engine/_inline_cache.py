@@ -73,7 +73,7 @@ def install() -> None:
 
     @functools.wraps(inline_ir)
     def inline_ir_shared_memo(self, *args, **kwargs):
-        icc.copy = _SharedMemoCopy()
+        icc.copy = _SharedMemoCopy(getattr(self, "_horolab_untyped", False))
         try:
             return inline_ir(self, *args, **kwargs)
         finally:
@@ -81,21 +81,52 @@ def install() -> None:
 
     InlineWorker.inline_ir = inline_ir_shared_memo
 
+    inline_function = getattr(InlineWorker, "inline_function", None)
+    if inline_function is None:  # pragma: no cover - another numba layout
+        return
+
+    @functools.wraps(inline_function)
+    def inline_function_once(self, *args, **kwargs):
+        # the untyped pass's route (``inline="always"``): its caller drops the copy
+        # ``inline_ir`` returns of the callee as it was before inlining
+        self._horolab_untyped = True
+        try:
+            return inline_function(self, *args, **kwargs)
+        finally:
+            self._horolab_untyped = False
+
+    InlineWorker.inline_function = inline_function_once
+
 
 class _SharedMemoCopy:
     """The ``copy`` module as ``inline_ir`` sees it during one call: its deep copies of
     the callee's blocks share one memo, so the callee's scope (every variable of the
     function, which each block's variables point to) is copied once per inlining
-    rather than once per block; the blocks come out as one consistent copy."""
+    rather than once per block; the blocks come out as one consistent copy.
 
-    def __init__(self) -> None:
+    ``inline_ir`` copies the callee twice: the copy it inlines, and a copy of that
+    copy, "unmutated", which it returns beside the new blocks. The untyped inlining
+    pass (``InlineInlinables``, through ``inline_function``) discards that second
+    copy, so on its route (``untyped``) a block this object has made is handed back
+    as it is rather than copied again: about a fifth of a lane kernel's compile time
+    went into these copies, half of it into the discarded one."""
+
+    def __init__(self, untyped: bool = False) -> None:
         import copy
 
         self._copy = copy
         self._memo: dict = {}
+        self._untyped = untyped
+        self._made: set[int] = set()
 
     def deepcopy(self, x, memo=None):
-        return self._copy.deepcopy(x, self._memo if memo is None else memo)
+        if memo is not None:
+            return self._copy.deepcopy(x, memo)
+        if self._untyped and id(x) in self._made:
+            return x
+        y = self._copy.deepcopy(x, self._memo)
+        self._made.add(id(y))
+        return y
 
     def __getattr__(self, name):
         return getattr(self._copy, name)
