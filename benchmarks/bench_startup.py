@@ -6,9 +6,10 @@ as a person would time it, beside a baseline measured in the same run:
 * start-up: ``--help`` of the command and of each subcommand, against the bare
   interpreter and against importing what the commands need (numpy, scipy, numba,
   matplotlib);
-* cold start: the first ``horolab simulate --preset fig5 --periods 200`` on a copy of
-  the sources with no compiled kernels (``make clean-cache``), against the same command
-  warm; set ``HOROLAB_BENCH_COLD=0`` to skip it (it takes minutes of one core);
+* cold start: the first ``horolab simulate --preset fig5 --periods 200``, and the first
+  ``horolab sweep`` of 64 points × 10 periods, each on a copy of the sources with no
+  compiled kernels (``make clean-cache``), against the same command warm; set
+  ``HOROLAB_BENCH_COLD=0`` to skip it (it takes a minute or two of one core);
 * fixed overheads: ``horolab sweep`` of 64 points × 10 periods, warm, against the
   integration of the same clocks in one call of the lane kernel;
 * ``horolab analyze`` of a 10⁶-row period table (CSV), end to end, against reading it.
@@ -99,25 +100,37 @@ def startup() -> dict:
     }
 
 
-def cold_start() -> dict | None:
-    if os.environ.get("HOROLAB_BENCH_COLD", "1") == "0":
-        return None
-    argv = _horolab("simulate", "--preset", "fig5", "--periods", "200", "--seed", "1")
+def _cold_and_warm(args: list[str]) -> tuple[float, float]:
+    """(cold, warm) wall time of a command: its first run on a copy of the sources with
+    no compiled kernels, then the best of 3 runs after it."""
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / "src"
         shutil.copytree(SRC, src, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
         env = _env(src)
-        cold = _time(argv, env, repeats=1)
-        warm = _time(argv, env, repeats=3)
+        argv = _horolab(*args)
+        return _time(argv, env, repeats=1, cwd=tmp), _time(argv, env, repeats=3, cwd=tmp)
+
+
+def cold_start() -> dict | None:
+    if os.environ.get("HOROLAB_BENCH_COLD", "1") == "0":
+        return None
+    rows = []
+    for args in (
+        ["simulate", "--preset", "fig5", "--periods", "200", "--seed", "1"],
+        [*SWEEP, "--periods", "10", "--seed", "1", "--json"],
+    ):
+        cold, warm = _cold_and_warm(args)
+        rows.append({"command": "horolab " + " ".join(args), "cold (s)": cold, "warm (s)": warm})
     return {
-        "title": "Cold start: the first `horolab simulate --preset fig5 --periods 200`",
-        "rows": [
-            {"run": "cold (no compiled kernels: the first run on a machine)", "s": cold},
-            {"run": "warm (kernels loaded from numba's cache)", "s": warm},
-        ],
-        "notes": "Target: the cold run within 30 s on a 2-core machine. It compiles the "
-        "variants this command uses only: the single-clock loop for the relay with white "
-        "noise, and the event scheme of the limit-cycle search.",
+        "title": "Cold start: the first run of a command on a machine",
+        "rows": rows,
+        "notes": "Cold: no compiled kernels (each command on a fresh copy of the sources); "
+        "warm: kernels loaded from numba's cache, best of 3. Target: the cold run within "
+        "30 s on a 2-core machine. A command compiles the variants it uses only: "
+        "`simulate`, the single-clock loop for the relay with white noise and the event "
+        "scheme of the limit-cycle search; the sweep, the relay's lanes with white noise "
+        "(without the wide loop, which only a clock beyond 0.9 rad needs) and the event "
+        "scheme's lanes for its limit cycles.",
     }
 
 

@@ -20,6 +20,8 @@ from horolab import (
 from horolab.engine import lanes as L
 from horolab.engine.ensemble import ensemble_groups, lane_layout
 from horolab.errors import HorolabError
+from horolab.model import escapements as E
+from horolab.model.noise import NOISE_GAUSSIAN
 from horolab.simulate import simulate_ensemble
 
 
@@ -128,6 +130,30 @@ def test_a_wide_swing_does_not_change_its_companions():
     assert a1[0] > 1.0 > a1[-1]
     for i in (0, 1, 2, 9, 15):
         _same(together[i], simulate(clocks[i], periods=12, seed=seeds[i]))
+
+
+def test_the_relays_wide_loop_is_compiled_only_for_a_wide_swing(monkeypatch):
+    """The relay's lanes with the wide loop are a kernel of their own: an ensemble
+    swinging inside 0.9 rad never calls it (so never compiles it); one that swings
+    wider goes on in it after its first block, bit for bit as its single runs (the
+    companions' equality: the test above)."""
+    monkeypatch.setattr(L, "_KERNELS", {})  # fresh dispatchers: none called yet
+    narrow = [_clock(q=300.0 + 40.0 * i, dt=2e-4) for i in range(16)]
+    seeds = np.random.SeedSequence(17).spawn(16)
+    together = simulate_ensemble(narrow, periods=4, seeds=seeds)
+    k = L.kernels(E.RELAY, NOISE_GAUSSIAN)
+    assert k.lanes.signatures and not k.wide.signatures
+    _same(together[5], simulate(narrow[5], periods=4, seed=seeds[5]))
+    swinging = Clock(
+        Pendulum(length_m=0.5, quality_factor=3000.0),
+        GrasshopperEscapement(0.01, 0.05),
+        WhiteNoise(std_Nm=1e-3),
+        Integration(dt_s=2e-4, transient_periods=0, start="amplitude", initial_amplitude_rad=1.3),
+    )
+    clocks = narrow[:15] + [swinging]
+    together = simulate_ensemble(clocks, periods=4, seeds=seeds)
+    assert k.wide.signatures
+    _same(together[15], simulate(swinging, periods=4, seed=seeds[15]))
 
 
 @pytest.mark.parametrize(

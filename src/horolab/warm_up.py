@@ -9,7 +9,8 @@ run that makes one group of variants compile (or load):
   cycles, and its lane kernel for each escapement code;
 * the fixed scheme's lane kernel for each escapement code (every registered kind at
   its defaults, and each grasshopper form) and noise kind: the single-clock loop, the
-  vector lanes (which the threads of an ensemble share);
+  vector lanes (which the threads of an ensemble share); for the relay, also its lanes
+  with the wide loop, for clocks swinging beyond 0.9 rad;
 * the Appendix A gas;
 * ``listen``'s zero-phase high-pass (:mod:`horolab.audio.iir`).
 """
@@ -40,7 +41,9 @@ class Step:
     run: Callable[[], None]
 
 
-def _config(escapement: dict, noise: dict, scheme: str = "verlet") -> dict:
+def _config(
+    escapement: dict, noise: dict, scheme: str = "verlet", amplitude_rad: float = 0.3
+) -> dict:
     return {
         "pendulum": {"quality_factor": 100.0},
         "escapement": dict(escapement),
@@ -50,7 +53,7 @@ def _config(escapement: dict, noise: dict, scheme: str = "verlet") -> dict:
             "scheme": scheme,
             "transient_periods": 0,
             "start": "amplitude",
-            "initial_amplitude_rad": 0.3,
+            "initial_amplitude_rad": amplitude_rad,
         },
     }
 
@@ -121,6 +124,12 @@ def steps() -> list[Step]:
         for noise_label, noise in _NOISES:
             cfg = _config(esc, noise)
             out.append(Step(f"fixed scheme, {fam}, {noise_label}", lambda cfg=cfg: _runs(cfg)))
+    for noise_label, noise in _NOISES:
+        # the relay's lanes with the wide loop (horolab.engine.lanes), which only a
+        # clock swinging beyond 0.9 rad makes compile
+        cfg = _config(_RELAY, noise, amplitude_rad=1.2)
+        label = f"fixed scheme, relay swinging beyond 0.9 rad, {noise_label}"
+        out.append(Step(label, lambda cfg=cfg: _runs(cfg, (_ENSEMBLE,))))
     return out
 
 

@@ -31,6 +31,11 @@ its small-angle branch alone (no range reduction) and flags a step that ends out
 for every clock swinging inside 57°. With the relay (the paper's escapement), a chunk
 with a lane beyond WIDE_FROM_RAD = 0.9 rad runs its block in the wide loop instead,
 with sin_lane in full (both branches and a select); the other forms redo such steps.
+The wide loop sits in a kernel of its own, compiled on its first use: the relay's
+first kernel runs such a block in the narrow loop (the same bits, more steps redone)
+and stops after it, and the second goes on from there (:meth:`Kernels.advance`), so
+a run whose clocks all swing inside 0.9 rad never compiles it (its two dynamics
+loops were a third of the kernel's compile time).
 Only a possible record decides how a step is booked, so a clock's results do not
 depend on which loop its chunk ran. (The dynamics loop is compiled apart, once per
 variant, rather than inlined at each of its call sites: compilation is 1.5× faster.)
@@ -652,16 +657,17 @@ def _run(
         if room <= 0:
             return done
         steps = min(room, n_steps - done)
+        to_wide = False
         # chunk by chunk through the block: one chunk's rows stay in the L1 cache for
         # all its steps (the lanes are independent, so the order does not matter)
         for c in range(c_lo, c_hi):
             # the lanes of this chunk: a run-time trip count (a constant WIDTH would be
             # unrolled into scalar code before the loop vectoriser saw it)
             width = widths[c]
-            # (the wide loop only for the relay, a constant here: the other forms,
-            # rarer, redo their steps beyond 1 rad, and compile faster)
+            # (the wide loop only in the relay's second kernel, a constant here: the
+            # other forms, rarer, redo their steps beyond 1 rad, and compile faster)
             wide = False
-            if relay == 1:
+            if relay != 0:
                 wide = _swings_wide(c, width, S, (step0 + done) & 1)
             for i in range(steps):
                 n = step0 + done + i
@@ -669,20 +675,26 @@ def _run(
                 # row offsets, and no select for sin α in the narrow loop
                 if (n & 1) == 0:
                     _noise_pass(ncode, raw_kind, 0, c, width, S, RS, table)
-                    if relay == 1:
+                    if relay == 2:
                         if wide:
                             hit = _dynamics_pass(1, 1, c, width, S, 0, True)
                         else:
                             hit = _dynamics_pass(1, 1, c, width, S, 0, False)
+                    elif relay == 1:
+                        to_wide |= wide
+                        hit = _dynamics_pass(1, 1, c, width, S, 0, False)
                     else:
                         hit = _dynamics_pass(0, code, c, width, S, 0, False)
                 else:
                     _noise_pass(ncode, raw_kind, 1, c, width, S, RS, table)
-                    if relay == 1:
+                    if relay == 2:
                         if wide:
                             hit = _dynamics_pass(1, 1, c, width, S, 1, True)
                         else:
                             hit = _dynamics_pass(1, 1, c, width, S, 1, False)
+                    elif relay == 1:
+                        to_wide |= wide
+                        hit = _dynamics_pass(1, 1, c, width, S, 1, False)
                     else:
                         hit = _dynamics_pass(0, code, c, width, S, 1, False)
                 if hit:
@@ -690,6 +702,11 @@ def _run(
                         if S[ix(c, R_FLAG, j)] != 0.0:
                             _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc)
         done += steps
+        if to_wide:
+            # the relay's kernel without the wide loop ran a block that a chunk would
+            # have run in it (the same bits, with more steps redone): -1 - (the steps
+            # done), for the caller to go on in the kernel with it (Kernels.advance)
+            return -1 - done
     return n_steps
 
 
@@ -703,11 +720,23 @@ class Kernels:
 
     Each variant is compiled on its first use only (and cached on disk), with its
     escapement and noise codes as constants: a command compiles the variants it runs,
-    not all of them.
+    not all of them. So is the relay's wide loop: ``lanes`` of the relay stops after
+    a block that a chunk would have run in it, and :meth:`advance` goes on in ``wide``.
     """
 
     one: Any  # a single clock: the scalar loop
     lanes: Any  # chunks of lanes, one thread (a group per thread: :func:`integrate_groups`)
+    wide: Any = None  # the relay's lanes with the wide loop (None for the other forms)
+
+    def advance(self, code, widths, c_lo, c_hi, step0, n_steps, *arrays) -> int:
+        """Chunks ``c_lo:c_hi`` advanced by ``lanes`` and, after the first block a
+        chunk of the relay would have run in the wide loop, by ``wide``: the steps
+        done (the arguments are :func:`integrate_lanes`'s)."""
+        done = self.lanes(code, widths, c_lo, c_hi, step0, n_steps, *arrays)
+        if done >= 0:
+            return done
+        done = -1 - done
+        return done + self.wide(code, widths, c_lo, c_hi, step0 + done, n_steps - done, *arrays)
 
 
 _KERNELS: dict[tuple[int, int], Kernels] = {}
@@ -743,7 +772,8 @@ def _make_kernels(fcode: int, ncode: int) -> Kernels:
     # the escapement code, the noise code and its raw kind are constants of each
     # closure (free variables), so numba prunes the branches of the other variants
     # (the ``code`` argument is the same number, for the callers' one signature); so
-    # is ``rflag``, 1 for the relay, which alone has the wide loop
+    # is ``rflag``: 0 for the other forms, 1 for the relay's lanes without the wide
+    # loop, 2 for its lanes with it
     rflag = 1 if relay else 0
 
     def one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
@@ -757,10 +787,17 @@ def _make_kernels(fcode: int, ncode: int) -> Kernels:
             n_steps, S, RS, table, cross, ticks, nc, nt,
         )  # fmt: skip
 
+    def wide(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+        prefer_wide_vectors()
+        return _run(
+            2, fcode, ncode, raw_kind, widths, c_lo, c_hi, step0,
+            n_steps, S, RS, table, cross, ticks, nc, nt,
+        )  # fmt: skip
+
     one_k = njit(**_FLAGS)(_named(one, f"one_{tag}"))
     lanes_k = njit(**_FLAGS)(_named(lanes, f"lanes_{tag}"))
-
-    return Kernels(one_k, lanes_k)
+    wide_k = njit(**_FLAGS)(_named(wide, f"wide_{tag}")) if relay else None
+    return Kernels(one_k, lanes_k, wide_k)
 
 
 def integrate_lanes(
@@ -780,13 +817,14 @@ def integrate_lanes(
 
     Each escapement code has kernels of its own per noise code, the codes constants
     (:func:`kernels`); the relay's (code 1, the paper's escapement) alone has the wide
-    loop. A single clock (one chunk of one lane) runs the scalar loop :func:`_run_one`.
+    loop, in a kernel of its own (:meth:`Kernels.advance`). A single clock (one chunk of
+    one lane) runs the scalar loop :func:`_run_one`.
     """
     R.check_codes(code, ncode, raw_kind)
     k = kernels(code, ncode)
     if widths.shape[0] == 1 and widths[0] == 1:
         return k.one(code, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
-    return k.lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
+    return k.advance(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
 
 
 def integrate_groups(
@@ -811,10 +849,10 @@ def integrate_groups(
     ``steps[g]`` (the group's step count) is advanced. Groups write disjoint lanes of
     the shared arrays."""
     R.check_codes(code, ncode, raw_kind)
-    lanes = kernels(code, ncode).lanes
+    advance = kernels(code, ncode).advance
 
     def one(g: int) -> None:
-        steps[g] += lanes(
+        steps[g] += advance(
             code, widths, bounds[g], bounds[g + 1], steps[g], n_steps, S, RS, table, cross,
             ticks, nc, nt,
         )  # fmt: skip
