@@ -780,24 +780,18 @@ def _make_kernels(fcode: int, ncode: int) -> Kernels:
         prefer_wide_vectors()
         return _run_one(fcode, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt)
 
-    def lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
-        prefer_wide_vectors()
-        return _run(
-            rflag, fcode, ncode, raw_kind, widths, c_lo, c_hi, step0,
-            n_steps, S, RS, table, cross, ticks, nc, nt,
-        )  # fmt: skip
+    def lanes_of(rf: int, name: str):
+        def lanes(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
+            prefer_wide_vectors()
+            return _run(
+                rf, fcode, ncode, raw_kind, widths, c_lo, c_hi, step0,
+                n_steps, S, RS, table, cross, ticks, nc, nt,
+            )  # fmt: skip
 
-    def wide(code, widths, c_lo, c_hi, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
-        prefer_wide_vectors()
-        return _run(
-            2, fcode, ncode, raw_kind, widths, c_lo, c_hi, step0,
-            n_steps, S, RS, table, cross, ticks, nc, nt,
-        )  # fmt: skip
+        return njit(**_FLAGS)(_named(lanes, f"{name}_{tag}"))
 
     one_k = njit(**_FLAGS)(_named(one, f"one_{tag}"))
-    lanes_k = njit(**_FLAGS)(_named(lanes, f"lanes_{tag}"))
-    wide_k = njit(**_FLAGS)(_named(wide, f"wide_{tag}")) if relay else None
-    return Kernels(one_k, lanes_k, wide_k)
+    return Kernels(one_k, lanes_of(rflag, "lanes"), lanes_of(2, "wide") if relay else None)
 
 
 def integrate_lanes(
