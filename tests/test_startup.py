@@ -118,6 +118,25 @@ def test_the_inliners_block_copies_share_one_memo_and_skip_the_discarded_copy():
     assert hasattr(InlineWorker.inline_function, "__wrapped__")  # installed
 
 
+def test_the_engines_cache_keys_hold_its_sources_hash(monkeypatch):
+    """An engine kernel's cache key carries the hash of the engine's and the model's
+    sources, so an edit to a helper it inlines (or a global table) misses the cache;
+    a function elsewhere keeps numba's own key."""
+    from numba import types
+
+    from horolab.analysis import _kernels
+    from horolab.engine import _cache_key
+    from horolab.engine.rng import fill_raw
+
+    sig = (types.float64,)
+    key = fill_raw._cache._index_key(sig, fill_raw.targetctx.codegen())
+    assert key[-1] == _cache_key.sources_hash() and len(key[-1]) == 64
+    monkeypatch.setattr(_cache_key, "sources_hash", lambda: "edited")
+    assert fill_raw._cache._index_key(sig, fill_raw.targetctx.codegen())[-1] == "edited"
+    other = next(f for f in vars(_kernels).values() if getattr(f, "_cache", None) is not None)
+    assert "edited" not in other._cache._index_key(sig, other.targetctx.codegen())
+
+
 def test_public_api_is_still_there():
     import horolab
 
