@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from horolab.cli import main
 from horolab.config import apply_set, clock_from_config, load_config_file, load_preset
@@ -179,9 +180,14 @@ def test_fit_command_end_to_end(small_clock, capsys):
     names = {row["name"] for row in out["statistics"]}
     assert {"mean_period_s", "std_period_s", "excess_kurtosis", "lag1_autocorrelation"} <= names
     assert sum(n.startswith("adev_m") for n in names) >= 3
+    # the measured value inside the twins' prediction interval: their spread is estimated
+    # from the 8 twins, so Student's t with 7 degrees of freedom at the two-sided level
+    # of 4 standard deviations (6.3e-5), times sqrt(1 + 1/8) (8.98 spreads; a bare 4
+    # spreads would fail a clock drawn from the model 0.7 % of the time per statistic)
+    limit = stats.t.isf(stats.norm.sf(4.0), 7) * math.sqrt(1 + 1 / 8)
     for row in out["statistics"]:
         if row["name"] in ("std_period_s", "adev_m1", "adev_m4"):
-            assert abs(row["measured"] - row["twin"]) < 4 * row["twin_sd"], row
+            assert abs(row["measured"] - row["twin"]) < limit * row["twin_sd"], row
     assert {"statistic", "dof", "p_value"} <= set(out["goodness_of_fit"])
     assert sorted(p.name for p in (d / "plots").iterdir()) == [
         "fit_adev.png",
