@@ -14,9 +14,11 @@ per block.
 
 :func:`install` memoises the callee's untyped IR per process, keyed by the function
 and everything the untyped passes read (the SSA flag, the compiler's flags and
-locals, the pipeline class), and lets the inliner's block copies share one memo. The
-IR inlined is the same, so is the machine code; only the redundant work goes. If
-numba's inliner does not look as expected, nothing is changed.
+locals, the pipeline class), lets the inliner's block copies share one memo, and
+spares the second copy of the callee that the untyped pass discards
+(:class:`_SharedMemoCopy`). The IR inlined is the same, so is the machine code; only
+the redundant work goes. If numba's inliner does not look as expected, nothing is
+changed.
 """
 
 from __future__ import annotations
