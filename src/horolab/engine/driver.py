@@ -45,16 +45,23 @@ def start_amplitude_rad(clock: Clock) -> float:
     return start_amplitudes_rad([clock])[0]
 
 
+def _guess_rad(clock: Clock) -> float | None:
+    """The predicted steady amplitude a clock's start is found from; None for a clock
+    that starts from its configured amplitude, or has no escapement or no steady state."""
+    if clock.integration.start == "amplitude" or isinstance(clock.escapement, NoEscapement):
+        return None
+    return clock.predicted_amplitude_rad()
+
+
+def searches_limit_cycle(clock: Clock) -> bool:
+    """Whether the clock's start amplitude is found by the limit-cycle search."""
+    return clock.integration.start == "limit-cycle" and _guess_rad(clock) is not None
+
+
 def start_amplitudes_rad(clocks: list[Clock]) -> list[float]:
     """The amplitude each clock starts from (at rest), rad; the clocks that start on
     their limit cycle search for it together (:mod:`horolab.engine.limit_cycle`)."""
-    guesses: list[float | None] = []
-    for clock in clocks:
-        integ = clock.integration
-        if integ.start == "amplitude" or isinstance(clock.escapement, NoEscapement):
-            guesses.append(None)
-        else:
-            guesses.append(clock.predicted_amplitude_rad())
+    guesses = [_guess_rad(clock) for clock in clocks]
     search = [
         i
         for i, (c, g) in enumerate(zip(clocks, guesses, strict=True))

@@ -16,6 +16,7 @@ depend on which other clocks it ran with — both tested bit for bit.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numba
@@ -23,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from ..model import Clock
+from . import ahead as A
 from . import kernel as K
 from . import lanes as L
 from . import lanes_events as LE
@@ -34,6 +36,7 @@ from .driver import (
     expected_duration_s,
     initial_state,
     kernel_args,
+    searches_limit_cycle,
     start_amplitudes_rad,
 )
 from .kernel_events import integrate_chunk_events
@@ -316,7 +319,10 @@ def _run_lanes(
     """The fixed-step scheme for clocks of one :func:`ensemble_key`, in the lane kernel."""
     m = len(clocks)
     w = L.WIDTH
+    early = _compile_ahead(clocks)
     a0, max_steps = _limits(clocks, need)
+    if early is not None:
+        early.wait()
     # pad to whole vectors with copies of the last clock (a lane in scalar code costs
     # as much as ten in a vector); the copies' records are never read
     pad = (-m) % L.VECTOR if m > 1 else 0
@@ -362,6 +368,27 @@ def _run_lanes(
         _raw_run(rec.cross[i], rec.ticks[i], need[i], rec.n_cross[i], max_steps[i], dts[i], a0[i])
         for i in range(m)
     ]
+
+
+def _compile_ahead(clocks: list[Clock]) -> A.Ahead | None:
+    """On a first run, the fixed-scheme kernel of these clocks compiled in a second
+    process while the limit-cycle search compiles the event scheme here
+    (:mod:`horolab.engine.ahead`); None where nothing was started."""
+    if not any(searches_limit_cycle(c) for c in clocks):
+        return None
+    code = int(clocks[0].escapement.kernel_params()[0])
+    k = L.kernels(code, clocks[0].noise.kernel_noise(clocks[0].integration.dt_s).code)
+    n = 2 if len(clocks) > 1 else 1
+    return A.start(k.lanes if n > 1 else k.one, _events_each, compile_fixed, clocks[0], n)
+
+
+def compile_fixed(clock: Clock, n: int) -> None:
+    """A tiny run of ``n`` copies of ``clock`` in the fixed scheme from its predicted
+    steady amplitude (no limit-cycle search): it compiles, or loads, the kernel that a
+    run of ``n`` such clocks calls (the single-clock loop, or the lanes)."""
+    integ = dataclasses.replace(clock.integration, start="steady", transient_periods=0)
+    probe = dataclasses.replace(clock, integration=integ)
+    run_ensemble([probe] * n, 1, [np.random.default_rng(i) for i in range(n)])
 
 
 def _joined(cross_parts, tick_parts) -> tuple[np.ndarray, np.ndarray]:
