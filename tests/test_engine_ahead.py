@@ -127,7 +127,8 @@ def test_the_childs_run_calls_the_kernel_a_run_of_such_clocks_calls(monkeypatch,
 def test_a_run_waits_for_its_kernel_after_the_limit_cycle_search(monkeypatch, m):
     """The wiring in the ensemble driver: the child is started before the limit-cycle
     search, for the kernel the run calls, and waited for after it, before that kernel's
-    first call; clocks that start from a given amplitude start none."""
+    first call; for the lanes, their event pass compiles here meanwhile, before the
+    search; clocks that start from a given amplitude start none."""
     import horolab.engine.ensemble as ENS
 
     log = []
@@ -155,6 +156,7 @@ def test_a_run_waits_for_its_kernel_after_the_limit_cycle_search(monkeypatch, m)
         return call
 
     monkeypatch.setattr(A, "start", start)
+    monkeypatch.setattr(L, "compile_event_pass", lambda code: log.append(("event pass", code)))
     monkeypatch.setattr(ENS, "_limits", logged_limits)
     monkeypatch.setattr(L, "integrate_lanes", logged(L.integrate_lanes))
     monkeypatch.setattr(L, "integrate_groups", logged(L.integrate_groups))
@@ -163,8 +165,23 @@ def test_a_run_waits_for_its_kernel_after_the_limit_cycle_search(monkeypatch, m)
     k = L.kernels(E.RELAY, NOISE_GAUSSIAN)
     n = 1 if m == 1 else 2
     assert log[0] == ("start", k.one if m == 1 else k.lanes, ENS._events_each, compile_fixed, n)
+    if m > 1:  # the lanes' event pass compiles here, before the search
+        assert log.pop(1) == ("event pass", E.RELAY)
     assert log[1:4] == ["search", "wait", "kernel"]
     log.clear()
     given = _relay(start="amplitude", initial_amplitude_rad=0.3)
     simulate_ensemble([given] * m, periods=2)
     assert log[:2] == ["search", "kernel"]
+
+
+def test_the_event_pass_compiled_here_is_the_one_the_lanes_call():
+    """compile_event_pass compiles the event pass with the signature of the lanes'
+    kernel: after a run of the relay's lanes (which compiles or loads both), numba's
+    cache holds one entry of it for the relay, for these sources, and it is that one."""
+    simulate_ensemble([_relay()] * 3, periods=2, seeds=[0, 1, 2])
+    L.compile_event_pass(E.RELAY)
+    cache = L._events._cache
+    key = cache._index_key(None, L._events.targetctx.codegen())
+    sigs = [k[0] for k in cache._cache_file._load_index() if k[1:] == key[1:]]
+    relay = [sig for sig in sigs if sig[0] == L.event_pass_signature(E.RELAY)[0]]
+    assert relay == [L.event_pass_signature(E.RELAY)]

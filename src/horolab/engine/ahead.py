@@ -6,7 +6,12 @@ then the fixed scheme's loop for the clocks (the single-clock loop or the lanes)
 numba compiles on one core. On a machine with two or more, :func:`start` has a child
 process compile the second kernel meanwhile, by a tiny run of its own that writes it
 to numba's cache; :meth:`Ahead.wait`, called before this process first calls it,
-waits for the child, and the call then loads the kernel from the cache.
+waits for the child, and the call then loads the kernel from the cache. The work can
+be shared finer: the lanes' kernel compiles its event pass last (a function of its
+own, a third of its time), so this process compiles that one first, and the child's
+kernel loads it (:func:`horolab.engine.lanes.compile_event_pass`). On the 2-core
+machine of BENCHMARKS.md the first ``horolab sweep`` of 64 points compiles in 13 s
+where one process took 22–25, and the first ``horolab simulate`` in 7 s where it took 12.
 
 It does nothing unless both kernels are missing from the cache (a warm run starts no
 process), and never in a process that :mod:`multiprocessing` started (a sweep's or a

@@ -372,14 +372,21 @@ def _run_lanes(
 
 def _compile_ahead(clocks: list[Clock]) -> A.Ahead | None:
     """On a first run, the fixed-scheme kernel of these clocks compiled in a second
-    process while the limit-cycle search compiles the event scheme here
-    (:mod:`horolab.engine.ahead`); None where nothing was started."""
+    process while the limit-cycle search compiles the event scheme here, and for the
+    lanes their event pass before it (:mod:`horolab.engine.ahead`); None where nothing
+    was started."""
     if not any(searches_limit_cycle(c) for c in clocks):
         return None
     code = int(clocks[0].escapement.kernel_params()[0])
     k = L.kernels(code, clocks[0].noise.kernel_noise(clocks[0].integration.dt_s).code)
     n = 2 if len(clocks) > 1 else 1
-    return A.start(k.lanes if n > 1 else k.one, _events_each, compile_fixed, clocks[0], n)
+    early = A.start(k.lanes if n > 1 else k.one, _events_each, compile_fixed, clocks[0], n)
+    if early is not None and n > 1:
+        # the lanes' event pass here, before the search: the child's kernel, which
+        # compiles it last, then loads it (the single-clock loop compiles as fast as
+        # the search: nothing to share)
+        L.compile_event_pass(code)
+    return early
 
 
 def compile_fixed(clock: Clock, n: int) -> None:

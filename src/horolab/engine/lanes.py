@@ -534,6 +534,26 @@ def _events(code, n, c, j, S, RS, cross, ticks, nc, nt, acc):
     S[ix(c, R_AMIN, j)] = acc[4]
 
 
+def event_pass_signature(code: int) -> tuple:
+    """The argument types the lane kernels of escapement code ``code`` call
+    :func:`_events` with (the code a literal, as in every kernel of the code)."""
+    from numba import types
+
+    rows = types.Array(types.float64, 1, "C")
+    counts = types.Array(types.int64, 1, "C")
+    records = types.Array(types.float64, 3, "C")
+    words = types.Array(types.uint64, 1, "C")
+    index = (types.int64,) * 3  # step, chunk, lane
+    return (types.literal(int(code)), *index, rows, words, records, records, counts, counts, rows)
+
+
+def compile_event_pass(code: int) -> None:
+    """Compile (or load) :func:`_events` for the lanes of escapement code ``code``: the
+    last function their kernel compiles (a third of its time), which a first run has
+    this process compile while a child compiles the rest (:mod:`horolab.engine.ahead`)."""
+    _events.compile(event_pass_signature(code))
+
+
 @njit(**_INLINE)
 def _run_one(code, ncode, raw_kind, step0, n_steps, S, RS, table, cross, ticks, nc, nt):
     """A single lane (chunk 0, lane 0) by a scalar loop with its state in registers:
