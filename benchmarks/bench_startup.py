@@ -130,7 +130,10 @@ def cold_start() -> dict | None:
         "`simulate`, the single-clock loop for the relay with white noise and the event "
         "scheme of the limit-cycle search; the sweep, the relay's lanes with white noise "
         "(without the wide loop, which only a clock beyond 0.9 rad needs) and the event "
-        "scheme's lanes for its limit cycles.",
+        "scheme's lanes for its limit cycles. With two cores or more the fixed scheme's "
+        "kernel compiles in a second process while the first compiles the limit-cycle "
+        "search (and, for the lanes, their event pass), then loads from the cache "
+        "(`horolab.engine.ahead`).",
     }
 
 

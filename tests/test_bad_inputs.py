@@ -181,6 +181,8 @@ CASES = [
     (["fit", "periods.csv", "--free", "pendulum.nope=1:2"], "nope"),
     (["fit", "periods.csv", "--out", "no_such_folder/twin.toml"], "no_such_folder"),
     (["warm-up", "--no-such-option"], "--no-such-option"),
+    (["warm-up", "--workers", "0"], "--workers = 0"),
+    (["warm-up", "--workers", "100000"], "--workers = 100000"),
     # the command line itself
     (["nope"], "'nope'"),
     (["simulate", "--no-such-option"], "--no-such-option"),

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import time
 
+from ..processes import available_cores
+from ..validate import count
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -15,18 +18,36 @@ def register(sub: argparse._SubParsersAction) -> None:
             "kind of the fixed scheme, the event scheme, the gas) by tiny runs. The "
             "compiled code is cached beside the installed package, so that no later "
             "command on this machine waits for the compiler. Already cached kernels "
-            "only load (a second warm-up takes seconds)."
+            "only load (a second warm-up takes seconds). On a machine with several "
+            "cores the steps run in worker processes, one per core, and then once more "
+            "in this process as a check that every kernel loads from the cache."
         ),
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: one per core; 1: every step in this process)",
     )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..warm_up import warm_up
+    from ..warm_up import Check, warm_up
 
+    if args.workers is not None:
+        count("--workers", args.workers, 1, 8 * available_cores())
     t0 = time.perf_counter()
     print("horolab warm-up: compiling every kernel (cached for later runs)", flush=True)
-    for i, n, label, seconds in warm_up():
+    for item in warm_up(args.workers):
+        if isinstance(item, Check):
+            line = "every kernel loads from the cache"
+            if item.compiled:
+                line = f"compiled again here (lost from numba's index): {'; '.join(item.compiled)}"
+            print(f"  check ({item.seconds:.1f} s): {line}", flush=True)
+            continue
+        i, n, label, seconds = item
         print(f"  [{i:2d}/{n}] {label:<58s} {seconds:6.1f} s", flush=True)
     print(f"done in {time.perf_counter() - t0:.1f} s", flush=True)
     return 0

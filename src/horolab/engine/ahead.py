@@ -13,11 +13,12 @@ kernel loads it (:func:`horolab.engine.lanes.compile_event_pass`). On the 2-core
 machine of BENCHMARKS.md the first ``horolab sweep`` of 64 points compiles in 13 s
 where one process took 22–25, and the first ``horolab simulate`` in 7 s where it took 12.
 
-It does nothing unless both kernels are missing from the cache (a warm run starts no
-process), and never in a process that :mod:`multiprocessing` started (a sweep's or a
-cluster's workers, which compile side by side already). ``HOROLAB_COMPILE_AHEAD=0``
-turns it off. A child that fails only costs the time it ran: this process then
-compiles the kernel itself, as it would have.
+Nothing is started unless both kernels are missing from the cache (a warm run starts
+no process), nor in a process that :mod:`multiprocessing` started (a sweep's or a
+cluster's workers, which compile side by side already); ``HOROLAB_COMPILE_AHEAD=0``
+turns it off. The child ends with this process, whatever ends it
+(:func:`horolab.processes.exit_with_parent`). A child that fails only costs the time
+it ran: this process then compiles the kernel itself, as it would have.
 
 While this process waits, listeners of numba's compile events (the first-run notice
 of :mod:`horolab.compile_notice`) see the wait as the kernel's compilation.
@@ -34,6 +35,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from ..processes import available_cores as _cores
+from ..processes import exit_with_parent
 
 #: the environment variable that turns compiling ahead off ("0")
 ENV = "HOROLAB_COMPILE_AHEAD"
@@ -54,13 +58,6 @@ def is_cached(dispatcher: Any) -> bool:
         return any(k[1:] == key[1:] for k in index._load_index())
     except Exception:  # noqa: BLE001 - an unreadable index: let numba decide
         return True
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
 
 
 def enabled() -> bool:
@@ -114,7 +111,7 @@ def start(kernel: Any, first: Any, run: Callable[..., Any], *args: Any) -> Ahead
     env["PYTHONPATH"] = os.pathsep.join([root, *filter(None, [env.get("PYTHONPATH")])])
     try:
         process = subprocess.Popen(
-            [sys.executable, "-m", __name__],
+            [sys.executable, "-m", __name__, str(os.getpid())],
             stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
@@ -128,7 +125,9 @@ def start(kernel: Any, first: Any, run: Callable[..., Any], *args: Any) -> Ahead
 
 
 def _main() -> None:
-    """The child: the run :func:`start` sent on standard input."""
+    """The child: the run :func:`start` sent on standard input; it ends with its parent
+    (the process id its command line names)."""
+    exit_with_parent(int(sys.argv[1]))
     run, args = pickle.load(sys.stdin.buffer)  # noqa: S301 - sent by this package's parent
     run(*args)
 
