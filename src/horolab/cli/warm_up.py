@@ -34,11 +34,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..warm_up import Check, warm_up
+    from ..warm_up import Check, steps, warm_up
 
     if args.workers is not None:
         count("--workers", args.workers, 1, 8 * available_cores())
     t0 = time.perf_counter()
+    width = max(len(step.label) for step in steps())
     print("horolab warm-up: compiling every kernel (cached for later runs)", flush=True)
     for item in warm_up(args.workers):
         if isinstance(item, Check):
@@ -48,6 +49,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"  check ({item.seconds:.1f} s): {line}", flush=True)
             continue
         i, n, label, seconds = item
-        print(f"  [{i:2d}/{n}] {label:<58s} {seconds:6.1f} s", flush=True)
+        print(f"  [{i:2d}/{n}] {label:<{width}s} {seconds:6.1f} s", flush=True)
     print(f"done in {time.perf_counter() - t0:.1f} s", flush=True)
     return 0
