@@ -86,6 +86,13 @@ def test_the_engines_kernels_are_cached_for_these_sources_only(monkeypatch):
     assert not A.is_cached(ENS._events_each)
 
 
+def test_a_run_that_cannot_be_sent_starts_nothing(toy):
+    """Arguments that do not pickle: no child is left, and the kernel is not cached (this
+    process compiles it itself)."""
+    assert A.start(toy.kernel, toy.first, toy.compile_kernel, lambda: None) is None
+    assert not A.is_cached(toy.kernel)
+
+
 def test_nothing_is_started_where_it_would_not_help(toy, monkeypatch):
     args = toy.kernel, toy.first, toy.compile_kernel, 3.0
     monkeypatch.setenv(A.ENV, "0")  # turned off

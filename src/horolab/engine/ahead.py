@@ -117,9 +117,14 @@ def start(kernel: Any, first: Any, run: Callable[..., Any], *args: Any) -> Ahead
             stderr=subprocess.DEVNULL,
             env=env,
         )
+    except OSError:
+        return None
+    try:
         with process.stdin:  # type: ignore[union-attr]
             pickle.dump((run, args), process.stdin)
-    except OSError:
+    except (OSError, pickle.PicklingError, TypeError, AttributeError):
+        process.kill()  # nothing to run: this process compiles the kernel itself
+        process.wait()
         return None
     return Ahead(kernel, process)
 
