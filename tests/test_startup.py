@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import subprocess
 import sys
+import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -158,6 +159,22 @@ def test_compile_notice_prints_one_line_per_outer_compile():
     lines = out.getvalue().splitlines()
     assert len(lines) == 2
     assert "compiling lanes_relay_white" in lines[0] and lines[1].startswith("horolab: compiled")
+    assert "second process" not in lines[0]
+
+
+def test_compile_notice_times_a_kernel_compiled_ahead_from_its_childs_start():
+    """The wait for a kernel compiled in a second process (horolab.engine.ahead): the
+    line says so, and the time counts from the child's start."""
+    out = io.StringIO()
+    n = _Notice(out)
+    since = time.perf_counter() - 12.0
+    kernel = SimpleNamespace(__name__="lanes_relay_white")
+    ev = SimpleNamespace(data={"dispatcher": kernel, "ahead_since": since})
+    n.on_start(ev)
+    n.on_end(ev)
+    first, done = out.getvalue().splitlines()
+    assert "compiling lanes_relay_white in a second process" in first
+    assert 12.0 <= float(done.split("compiled in ")[1].split(" s")[0]) < 20.0
 
 
 @pytest.mark.parametrize(

@@ -32,10 +32,15 @@ class _Notice:
         depth = self._depth()
         self.local.depth = depth + 1
         if depth == 0:
-            self.local.t0 = time.perf_counter()
+            # a kernel compiled in a second process (horolab.engine.ahead): the time
+            # since that process started
+            since = event.data.get("ahead_since")
+            self.local.t0 = time.perf_counter() if since is None else since
             name = getattr(event.data.get("dispatcher"), "__name__", "a kernel")
+            where = "" if since is None else " in a second process"
             print(
-                f"horolab: compiling {name} (first use on this machine; cached afterwards) …",
+                f"horolab: compiling {name}{where} (first use on this machine; cached "
+                "afterwards) …",
                 file=self.stream,
                 flush=True,
             )

@@ -20,8 +20,9 @@ turns it off. The child ends with this process, whatever ends it
 (:func:`horolab.processes.exit_with_parent`). A child that fails only costs the time
 it ran: this process then compiles the kernel itself, as it would have.
 
-While this process waits, listeners of numba's compile events (the first-run notice
-of :mod:`horolab.compile_notice`) see the wait as the kernel's compilation.
+While this process waits, listeners of numba's compile events see the wait as the
+kernel's compilation; the first-run notice (:mod:`horolab.compile_notice`) says it
+runs in a second process and times it from the child's start.
 """
 
 from __future__ import annotations
@@ -31,8 +32,9 @@ import os
 import pickle
 import subprocess
 import sys
+import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -76,12 +78,15 @@ class Ahead:
 
     kernel: Any
     process: subprocess.Popen
+    #: when the child started (``time.perf_counter()``)
+    since: float = field(default_factory=time.perf_counter)
 
     def wait(self) -> bool:
         """Wait for the child (at most ``WAIT_S``); whether it compiled the kernel."""
         import numba.core.event as ev
 
         data = {"dispatcher": self.kernel, "args": (), "return_type": None}
+        data["ahead_since"] = self.since  # for the first-run notice: since when
         with ev.trigger_event("numba:compile", data=data):
             try:
                 self.process.wait(WAIT_S)
