@@ -187,8 +187,6 @@ def test_the_event_pass_compiled_here_is_the_one_the_lanes_call():
     cache holds one entry of it for the relay, for these sources, and it is that one."""
     simulate_ensemble([_relay()] * 3, periods=2, seeds=[0, 1, 2])
     L.compile_event_pass(E.RELAY)
-    cache = L._events._cache
-    key = cache._index_key(None, L._events.targetctx.codegen())
-    sigs = [k[0] for k in cache._cache_file._load_index() if k[1:] == key[1:]]
+    sigs = A.cached_signatures(L._events)
     relay = [sig for sig in sigs if sig[0] == L.event_pass_signature(E.RELAY)[0]]
     assert relay == [L.event_pass_signature(E.RELAY)]

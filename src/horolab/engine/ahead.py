@@ -47,19 +47,27 @@ ENV = "HOROLAB_COMPILE_AHEAD"
 WAIT_S = 600.0
 
 
-def is_cached(dispatcher: Any) -> bool:
-    """Whether numba's cache holds machine code of ``dispatcher`` (a ``cache=True``
-    function) for this machine and these sources, for any signature. True where it
-    cannot tell (no cache, another numba layout): then nothing is compiled ahead."""
+def cached_signatures(dispatcher: Any) -> list | None:
+    """The signatures of ``dispatcher`` (a ``cache=True`` function) whose machine code
+    numba's cache holds for this machine and these sources; None where it cannot tell
+    (no cache, an unreadable index, another numba layout)."""
     cache = getattr(dispatcher, "_cache", None)
     index = getattr(cache, "_cache_file", None)
     if index is None or not hasattr(cache, "_index_key"):
-        return True
+        return None
     try:
         key = cache._index_key(None, dispatcher.targetctx.codegen())
-        return any(k[1:] == key[1:] for k in index._load_index())
+        return [k[0] for k in index._load_index() if k[1:] == key[1:]]
     except Exception:  # noqa: BLE001 - an unreadable index: let numba decide
-        return True
+        return None
+
+
+def is_cached(dispatcher: Any) -> bool:
+    """Whether numba's cache holds machine code of ``dispatcher`` for this machine and
+    these sources, for any signature (:func:`cached_signatures`). True where it cannot
+    tell: then nothing is compiled ahead."""
+    sigs = cached_signatures(dispatcher)
+    return sigs is None or bool(sigs)
 
 
 def enabled() -> bool:

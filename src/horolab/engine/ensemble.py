@@ -319,7 +319,9 @@ def _run_lanes(
     """The fixed-step scheme for clocks of one :func:`ensemble_key`, in the lane kernel."""
     m = len(clocks)
     w = L.WIDTH
-    early = _compile_ahead(clocks)
+    code = int(clocks[0].escapement.kernel_params()[0])
+    kn0 = clocks[0].noise.kernel_noise(clocks[0].integration.dt_s)
+    early = _compile_ahead(clocks, code, kn0.code)
     a0, max_steps = _limits(clocks, need)
     if early is not None:
         early.wait()
@@ -335,8 +337,6 @@ def _run_lanes(
         lane,
     )
     lane = lane[:m]
-    code = int(clocks[0].escapement.kernel_params()[0])
-    kn0 = clocks[0].noise.kernel_noise(clocks[0].integration.dt_s)
     steps = np.zeros(groups, dtype=np.int64)
     cap = _buffer_rows(clocks, block_steps)
     lanes = n_chunks * w
@@ -370,15 +370,14 @@ def _run_lanes(
     ]
 
 
-def _compile_ahead(clocks: list[Clock]) -> A.Ahead | None:
-    """On a first run, the fixed-scheme kernel of these clocks compiled in a second
-    process while the limit-cycle search compiles the event scheme here, and for the
-    lanes their event pass before it (:mod:`horolab.engine.ahead`); None where nothing
-    was started."""
+def _compile_ahead(clocks: list[Clock], code: int, ncode: int) -> A.Ahead | None:
+    """On a first run, the fixed-scheme kernel of these clocks (escapement code ``code``,
+    noise code ``ncode``) compiled in a second process while the limit-cycle search
+    compiles the event scheme here, and for the lanes their event pass before it
+    (:mod:`horolab.engine.ahead`); None where nothing was started."""
     if not any(searches_limit_cycle(c) for c in clocks):
         return None
-    code = int(clocks[0].escapement.kernel_params()[0])
-    k = L.kernels(code, clocks[0].noise.kernel_noise(clocks[0].integration.dt_s).code)
+    k = L.kernels(code, ncode)
     n = 2 if len(clocks) > 1 else 1
     early = A.start(k.lanes if n > 1 else k.one, _events_each, compile_fixed, clocks[0], n)
     if early is not None and n > 1:
