@@ -196,3 +196,23 @@ def test_axis_needs_values():
     with pytest.raises(HorolabError, match="no values"):
         GridAxis("pendulum.mass_kg", ())
     assert load_preset("fig5")  # the base used above exists
+
+
+def test_the_cli_makes_its_plan_once(monkeypatch, capsys):
+    """``horolab sweep`` makes the plan before any work (a bad grid fails at once) and
+    runs that plan: it is not made a second time, and its seed is the one reported."""
+    import horolab.sweep as sweep_pkg
+    from horolab.sweep import api
+
+    made = []
+
+    def counted(*args, **kwargs):
+        made.append(make_plan(*args, **kwargs))
+        return made[-1]
+
+    monkeypatch.setattr(sweep_pkg, "make_plan", counted)
+    monkeypatch.setattr(api, "make_plan", counted)
+    args = ["sweep", "--preset", "fig5", *FAST, "--periods", "3", "--json"]
+    assert main([*args, "--grid", "pendulum.quality_factor=1000,2000"]) == 0
+    assert len(made) == 1
+    assert f'"seed": {made[0].seed}' in capsys.readouterr().out

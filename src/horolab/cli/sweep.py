@@ -69,7 +69,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..compile_notice import notice
-    from ..sweep import DaskExecutor, LocalExecutor, available_cores, make_plan, sweep
+    from ..sweep import DaskExecutor, LocalExecutor, available_cores, make_plan, run_plan
     from ..sweep.store import check_outputs
 
     notice()  # a line while a kernel compiles (a first run), on a terminal
@@ -96,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
             executor = LocalExecutor(workers)
             executor.start()
     try:
-        make_plan(cfg, args.grids, args.periods, args.seed, args.repeats)  # fail early
+        # the plan at once (a bad grid fails here), made once: run_plan takes it
+        plan = make_plan(cfg, args.grids, args.periods, args.seed, args.repeats)
         if args.out:
             check_outputs(args.out, args.force)
     except BaseException:
@@ -108,12 +109,8 @@ def run(args: argparse.Namespace) -> int:
     elif executor is None:
         executor = LocalExecutor(1)
     try:
-        result = sweep(
-            cfg,
-            args.grids,
-            args.periods,
-            args.seed,
-            args.repeats,
+        result = run_plan(
+            plan,
             executor=executor,
             out=args.out,
             force=args.force,

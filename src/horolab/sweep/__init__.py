@@ -14,7 +14,7 @@ seeds), :mod:`.worker` (:func:`run_point`, the one call into the simulator),
 :mod:`.executors` (anything with ``map``), :mod:`.store` (table, Parquet, journal).
 """
 
-from .api import SweepResult, sweep
+from .api import SweepResult, run_plan, sweep
 from .executors import DaskExecutor, Executor, LocalExecutor, available_cores
 from .grid import GridAxis, parse_grid
 from .plan import Plan, Point, make_plan
@@ -32,6 +32,7 @@ __all__ = [
     "make_plan",
     "parse_grid",
     "run_point",
+    "run_plan",
     "run_points",
     "sweep",
 ]

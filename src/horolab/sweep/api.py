@@ -139,9 +139,42 @@ def sweep(
     The grid is validated and every point built before any work starts: a bad grid
     raises :class:`~horolab.errors.HorolabError` with one line.
     """
+    _check_batch(batch)
+    plan = make_plan(base_config, grid, periods, seed, repeats)
+    return run_plan(
+        plan, executor, out, force=force, progress=progress, command=command, batch=batch
+    )
+
+
+def _check_batch(batch: int | None) -> None:
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise HorolabError(f"batch = {batch!r} must be an integer >= 1")
-    plan = make_plan(base_config, grid, periods, seed, repeats)
+
+
+def run_plan(
+    plan: Plan,
+    executor: Executor | None = None,
+    out: str | Path | None = None,
+    *,
+    force: bool = False,
+    progress: bool | None = None,
+    command: str | None = None,
+    batch: int | None = None,
+) -> SweepResult:
+    """Run the points of a plan made by :func:`~horolab.sweep.plan.make_plan`: what
+    :func:`sweep` does once it has made its plan (a caller that has made one already,
+    to check a grid before starting workers, does not make it twice).
+
+    Parameters
+    ----------
+    plan : the points, their configurations and seeds.
+    executor, out, force, progress, command, batch : as for :func:`sweep`.
+
+    Returns
+    -------
+    SweepResult
+    """
+    _check_batch(batch)
     path = check_outputs(out, force) if out is not None else None
     journal = Journal(journal_path(path)) if path is not None else None
     done: dict[tuple[int, int], dict[str, Any]] = {}
