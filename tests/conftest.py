@@ -26,7 +26,8 @@ def pytest_sessionstart(session):
     global _WARM_UP
     from horolab.processes import available_cores
 
-    if os.environ.get("HOROLAB_TEST_WARM_UP", "1") == "0" or available_cores() < 2:
+    off = os.environ.get("HOROLAB_TEST_WARM_UP", "1") == "0"
+    if off or available_cores() < 2 or "PYTEST_XDIST_WORKER" in os.environ:
         return
     _WARM_UP = subprocess.Popen(
         [sys.executable, "-c", _WARM_UP_CODE, str(os.getpid())],
