@@ -4,6 +4,10 @@ Oracles: numpy's libm for the functions (tolerances a few ulp), a plain-Python
 xoshiro256++ written from the published algorithm and its first output worked by
 hand, and the standard errors of moment, tail and correlation estimators for the
 distributions (fixed seeds; every bound is four standard errors).
+
+The compiled helpers here are not cached: numba's cache keys a function by its own
+file, so a cached helper would keep running the engine code it inlined before an edit
+(and a check of that edit would pass unseen). They compile in a second or two.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from horolab.engine.vecmath import (
 MASK = (1 << 64) - 1
 
 
-@njit(cache=True)
+@njit
 def _apply(kind, x, out):
     for i in range(x.shape[0]):
         if kind == 1:
@@ -107,7 +111,7 @@ def _xoshiro_python(s: list[int], n: int) -> list[int]:
     return out
 
 
-@njit(cache=True)
+@njit
 def _words(state, n):
     out = np.empty(n, dtype=np.uint64)
     s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
@@ -125,7 +129,7 @@ def test_xoshiro_matches_the_published_algorithm():
     assert got == _xoshiro_python([int(x) for x in state], 2000)
 
 
-@njit(cache=True)
+@njit
 def _converted(words):
     """(unit, its definition; the ziggurat's signed top bits, theirs) for each word."""
     out = np.empty((words.size, 4))
@@ -248,7 +252,7 @@ def _word(layer: int, u: float, negative: bool = False) -> np.uint64:
     return np.uint64(((k & (2 ** (64 - b) - 1)) << b) | layer)
 
 
-@njit(cache=True)
+@njit
 def _fast(words):
     out = np.empty(words.shape[0])
     for i in range(words.shape[0]):
@@ -256,7 +260,7 @@ def _fast(words):
     return out
 
 
-@njit(cache=True)
+@njit
 def _slow_from(w, states):
     out = np.empty(states.shape[0])
     for i in range(states.shape[0]):
